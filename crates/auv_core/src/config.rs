@@ -1,0 +1,608 @@
+//! Scenario descriptions as data (serde: JSON from Python, or TOML read by Python) and their
+//! validated construction into simulations. Dispatches the DOF/thruster counts to the
+//! fixed-size types of the core: 6-DOF Fossen vehicles with 6, 7 or 8 thrusters, 1-DOF yaw
+//! models with 1 or 2.
+
+use crate::controller::backstepping::{Backstepping, BacksteppingSettings};
+use crate::controller::computed_torque::{ComputedTorque, ComputedTorqueSettings};
+use crate::controller::rpf::{Rpf, RpfSettings};
+use crate::controller::Controller;
+use crate::current::{CurrentParams, GaussMarkovCurrent};
+use crate::error::{check_finite, check_positive, check_vec, AuvError, Result};
+use crate::faults::{FaultProfile, FaultSet};
+use crate::plant::PlantState;
+use crate::sim::{self, ClosedLoop, DivergenceLimits, Log, Status, Summary};
+use crate::thrusters::{ThrusterArray, ThrusterLimits};
+use crate::trajectory::Trajectory;
+use crate::vehicle::{Fossen6, Fossen6Params, Vehicle, Yaw1, Yaw1Params};
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+/// A vehicle model.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum VehicleConfig {
+    /// 6-DOF Fossen model (Eq. 1).
+    Fossen6(Fossen6Params),
+    /// 1-DOF yaw model (Eq. 28).
+    Yaw1(Yaw1Params),
+}
+
+impl VehicleConfig {
+    /// Degrees of freedom.
+    pub fn dof(&self) -> usize {
+        match self {
+            VehicleConfig::Fossen6(_) => 6,
+            VehicleConfig::Yaw1(_) => 1,
+        }
+    }
+}
+
+/// Thruster matrix B (rows = DOF) and limits per thruster.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ThrusterConfig {
+    /// B, one row per DOF, one column per thruster.
+    pub b: Vec<Vec<f64>>,
+    pub u_min: Vec<f64>,
+    pub u_max: Vec<f64>,
+    pub rate_min: Vec<f64>,
+    pub rate_max: Vec<f64>,
+}
+
+impl ThrusterConfig {
+    /// Number of thrusters (columns of B).
+    pub fn count(&self) -> usize {
+        self.b.first().map_or(0, |r| r.len())
+    }
+}
+
+/// A controller and its settings.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ControllerConfig {
+    /// The paper's controller.
+    Backstepping(BacksteppingSettings),
+    /// Region potential function (comparison, §5.1.3).
+    Rpf(RpfSettings),
+    /// Computed-torque precise-tracking baseline.
+    ComputedTorque(ComputedTorqueSettings),
+}
+
+fn d_dt() -> f64 {
+    0.01
+}
+fn d_one() -> usize {
+    1
+}
+fn d_unc() -> f64 {
+    0.7
+}
+fn d_trans() -> f64 {
+    10.0
+}
+
+/// A whole closed-loop scenario.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioConfig {
+    #[serde(default)]
+    pub name: String,
+    pub vehicle: VehicleConfig,
+    pub thrusters: ThrusterConfig,
+    /// One fault profile per thruster (empty: all healthy).
+    #[serde(default)]
+    pub faults: Vec<FaultProfile>,
+    #[serde(default = "CurrentParams::none")]
+    pub current: CurrentParams,
+    pub controller: ControllerConfig,
+    pub trajectory: Trajectory,
+    /// η(0) (m, rad).
+    pub eta0: Vec<f64>,
+    /// ν(0) (m/s, rad/s); empty: at rest.
+    #[serde(default)]
+    pub nu0: Vec<f64>,
+    /// Control interval T (s).
+    #[serde(default = "d_dt")]
+    pub dt: f64,
+    /// Horizon (s).
+    pub t_final: f64,
+    /// RK4 steps of the plant per control interval.
+    #[serde(default = "d_one")]
+    pub substeps: usize,
+    /// Nominal model = `uncertainty` × true model (SPEC §4: 0.7).
+    #[serde(default = "d_unc")]
+    pub uncertainty: f64,
+    /// Seed of the random streams (current, noise).
+    #[serde(default)]
+    pub seed: u64,
+    /// Standard deviation of the measurement noise on η (per DOF; empty: none).
+    #[serde(default)]
+    pub eta_noise_std: Vec<f64>,
+    /// Region the metrics use (per DOF); empty: the controller's ε1 (or ε).
+    #[serde(default)]
+    pub region: Vec<f64>,
+    /// Metrics (max |z1|, in-region) count from this time (s).
+    #[serde(default = "d_trans")]
+    pub t_transient: f64,
+}
+
+/// Parse a scenario from JSON; errors name the field path.
+pub fn parse_scenario(json: &str) -> Result<ScenarioConfig> {
+    let de = &mut serde_json::Deserializer::from_str(json);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        AuvError::Parse(format!("at `{path}`: {}", e.into_inner()))
+    })
+}
+
+/// A simulation ready to run, of one of the supported sizes.
+pub enum AnySim {
+    F6T6(ClosedLoop<6, 6, Fossen6>),
+    F6T7(ClosedLoop<6, 7, Fossen6>),
+    F6T8(ClosedLoop<6, 8, Fossen6>),
+    Y1T1(ClosedLoop<1, 1, Yaw1>),
+    Y1T2(ClosedLoop<1, 2, Yaw1>),
+}
+
+macro_rules! each_sim {
+    ($self:expr, $s:ident => $body:expr) => {
+        match $self {
+            AnySim::F6T6($s) => $body,
+            AnySim::F6T7($s) => $body,
+            AnySim::F6T8($s) => $body,
+            AnySim::Y1T1($s) => $body,
+            AnySim::Y1T2($s) => $body,
+        }
+    };
+}
+
+impl AnySim {
+    /// Run; see [`ClosedLoop::run`].
+    pub fn run(&mut self, want_log: bool, interrupt: &dyn Fn() -> bool) -> (Summary, Option<Log>) {
+        each_sim!(self, s => s.run(want_log, interrupt))
+    }
+    /// Number of control intervals.
+    pub fn n_steps(&self) -> usize {
+        each_sim!(self, s => s.n_steps())
+    }
+    /// See [`ClosedLoop::replay_controller`].
+    pub fn replay_controller(
+        &mut self,
+        t: &[f64],
+        eta: &[f64],
+        nu: &[f64],
+        u_prev: &[f64],
+    ) -> Result<Log> {
+        each_sim!(self, s => s.replay_controller(t, eta, nu, u_prev))
+    }
+    /// (DOF, thrusters).
+    pub fn dims(&self) -> (usize, usize) {
+        match self {
+            AnySim::F6T6(_) => (6, 6),
+            AnySim::F6T7(_) => (6, 7),
+            AnySim::F6T8(_) => (6, 8),
+            AnySim::Y1T1(_) => (1, 1),
+            AnySim::Y1T2(_) => (1, 2),
+        }
+    }
+}
+
+/// Vehicles that can host the 6-DOF comparison controller.
+pub trait MakeRpf<const N: usize, const M: usize>: Vehicle<N> + Sized + 'static {
+    fn make_rpf(
+        s: &RpfSettings,
+        nominal: Self,
+        thr: ThrusterArray<N, M>,
+        traj: &Trajectory,
+        dt: f64,
+    ) -> Result<Box<dyn Controller<N, M, Self>>>;
+}
+
+impl<const M: usize> MakeRpf<6, M> for Fossen6 {
+    fn make_rpf(
+        s: &RpfSettings,
+        nominal: Self,
+        thr: ThrusterArray<6, M>,
+        traj: &Trajectory,
+        dt: f64,
+    ) -> Result<Box<dyn Controller<6, M, Self>>> {
+        Ok(Box::new(Rpf::new(
+            s.clone(),
+            nominal,
+            thr,
+            traj.clone(),
+            dt,
+        )?))
+    }
+}
+
+impl<const M: usize> MakeRpf<1, M> for Yaw1 {
+    fn make_rpf(
+        _: &RpfSettings,
+        _: Self,
+        _: ThrusterArray<1, M>,
+        _: &Trajectory,
+        _: f64,
+    ) -> Result<Box<dyn Controller<1, M, Self>>> {
+        Err(AuvError::Unsupported("the region-potential-function controller needs a 6-DOF vehicle (its regressor has 13 parameters); this vehicle is 1-DOF".into()))
+    }
+}
+
+/// Build the thruster array of N DOF and M thrusters from its config.
+pub fn build_thrusters<const N: usize, const M: usize>(
+    c: &ThrusterConfig,
+) -> Result<ThrusterArray<N, M>> {
+    if c.b.len() != N {
+        return Err(AuvError::invalid(
+            "thrusters.b",
+            format!("{} rows", c.b.len()),
+            format!("{N} rows (one per DOF)"),
+        ));
+    }
+    let mut b = SMatrix::<f64, N, M>::zeros();
+    for (i, row) in c.b.iter().enumerate() {
+        check_vec(&format!("thrusters.b[{i}]"), row, M)?;
+        for j in 0..M {
+            b[(i, j)] = row[j];
+        }
+    }
+    let v = |name: &str, x: &Vec<f64>| -> Result<SVector<f64, M>> {
+        check_vec(name, x, M)?;
+        Ok(SVector::from_column_slice(x))
+    };
+    let limits = ThrusterLimits::new(
+        v("thrusters.u_min", &c.u_min)?,
+        v("thrusters.u_max", &c.u_max)?,
+        v("thrusters.rate_min", &c.rate_min)?,
+        v("thrusters.rate_max", &c.rate_max)?,
+    )?;
+    ThrusterArray::new(b, limits)
+}
+
+/// Build the fault set (empty list: healthy).
+pub fn build_faults<const M: usize>(list: &[FaultProfile]) -> Result<FaultSet<M>> {
+    if list.is_empty() {
+        Ok(FaultSet::healthy())
+    } else {
+        FaultSet::from_slice(list)
+    }
+}
+
+fn vec_or<const N: usize>(
+    name: &str,
+    v: &[f64],
+    default: SVector<f64, N>,
+) -> Result<SVector<f64, N>> {
+    if v.is_empty() {
+        Ok(default)
+    } else {
+        check_vec(name, v, N)?;
+        Ok(SVector::from_column_slice(v))
+    }
+}
+
+fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
+    c: &ScenarioConfig,
+    plant: V,
+) -> Result<ClosedLoop<N, M, V>> {
+    check_positive("dt", c.dt)?;
+    check_positive("t_final", c.t_final)?;
+    if c.t_final / c.dt > 1e9 {
+        return Err(AuvError::invalid(
+            "t_final",
+            c.t_final,
+            "at most 1e9 control intervals",
+        ));
+    }
+    if c.substeps == 0 || c.substeps > 1000 {
+        return Err(AuvError::invalid(
+            "substeps",
+            c.substeps,
+            "an integer in 1..=1000",
+        ));
+    }
+    check_positive("uncertainty", c.uncertainty)?;
+    check_finite("t_transient", c.t_transient)?;
+    let thrusters = build_thrusters::<N, M>(&c.thrusters)?;
+    let faults = build_faults::<M>(&c.faults)?;
+    c.trajectory.validate(N, c.t_final, c.dt)?;
+    check_vec("eta0", &c.eta0, N)?;
+    let eta0 = SVector::<f64, N>::from_column_slice(&c.eta0);
+    if N == 6 && eta0[4].cos().abs() < 1e-3 {
+        return Err(AuvError::invalid(
+            "eta0[4]",
+            eta0[4],
+            "a pitch angle away from ±pi/2 (Euler ZYX singularity)",
+        ));
+    }
+    let nu0 = vec_or::<N>("nu0", &c.nu0, SVector::zeros())?;
+    let noise = vec_or::<N>("eta_noise_std", &c.eta_noise_std, SVector::zeros())?;
+    for i in 0..N {
+        if noise[i] < 0.0 {
+            return Err(AuvError::invalid(
+                format!("eta_noise_std[{i}]"),
+                noise[i],
+                "a standard deviation >= 0",
+            ));
+        }
+    }
+    let nominal = plant.scaled(c.uncertainty)?;
+    let (controller, default_region): (Box<dyn Controller<N, M, V>>, Vec<f64>) = match &c.controller
+    {
+        ControllerConfig::Backstepping(s) => (
+            Box::new(Backstepping::new(
+                s.clone(),
+                nominal,
+                thrusters.clone(),
+                c.dt,
+            )?),
+            s.eps1.clone(),
+        ),
+        ControllerConfig::ComputedTorque(s) => {
+            let r = match c.region.is_empty() {
+                true => vec![f64::INFINITY; N],
+                false => c.region.clone(),
+            };
+            (
+                Box::new(ComputedTorque::new(
+                    s.clone(),
+                    nominal,
+                    thrusters.clone(),
+                    c.dt,
+                )?),
+                r,
+            )
+        }
+        ControllerConfig::Rpf(s) => (
+            V::make_rpf(s, nominal, thrusters.clone(), &c.trajectory, c.dt)?,
+            s.eps.clone(),
+        ),
+    };
+    let region = if c.region.is_empty() {
+        default_region
+    } else {
+        c.region.clone()
+    };
+    if region.len() != N {
+        return Err(AuvError::invalid(
+            "region",
+            format!("{} values", region.len()),
+            format!("{N} values"),
+        ));
+    }
+    let current = GaussMarkovCurrent::new(c.current.clone(), c.seed)?;
+    Ok(ClosedLoop {
+        plant,
+        controller,
+        thrusters,
+        faults,
+        current,
+        trajectory: c.trajectory.clone(),
+        dt: c.dt,
+        substeps: c.substeps,
+        t_final: c.t_final,
+        x0: PlantState { eta: eta0, nu: nu0 },
+        region: SVector::from_column_slice(&region),
+        t_transient: c.t_transient,
+        eta_noise_std: noise,
+        noise_rng: sim::noise_rng(c.seed),
+        limits: DivergenceLimits::default(),
+    })
+}
+
+/// Validate a scenario and build its simulation.
+pub fn build(c: &ScenarioConfig) -> Result<AnySim> {
+    let m = c.thrusters.count();
+    match &c.vehicle {
+        VehicleConfig::Fossen6(p) => {
+            let v = Fossen6::new(p.clone())?;
+            match m {
+                6 => Ok(AnySim::F6T6(build_typed(c, v)?)),
+                7 => Ok(AnySim::F6T7(build_typed(c, v)?)),
+                8 => Ok(AnySim::F6T8(build_typed(c, v)?)),
+                _ => Err(AuvError::invalid(
+                    "thrusters.b",
+                    format!("{m} thrusters"),
+                    "6, 7 or 8 thrusters for a 6-DOF vehicle",
+                )),
+            }
+        }
+        VehicleConfig::Yaw1(p) => {
+            let v = Yaw1::new(p.clone())?;
+            match m {
+                1 => Ok(AnySim::Y1T1(build_typed(c, v)?)),
+                2 => Ok(AnySim::Y1T2(build_typed(c, v)?)),
+                _ => Err(AuvError::invalid(
+                    "thrusters.b",
+                    format!("{m} thrusters"),
+                    "1 or 2 thrusters for a 1-DOF yaw model",
+                )),
+            }
+        }
+    }
+}
+
+/// Run a scenario; the seed of the config is used.
+pub fn run_scenario(
+    c: &ScenarioConfig,
+    want_log: bool,
+    interrupt: &dyn Fn() -> bool,
+) -> Result<(Summary, Option<Log>)> {
+    let mut s = build(c)?;
+    Ok(s.run(want_log, interrupt))
+}
+
+/// An open-loop run (plant only) as data.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OpenLoopConfig {
+    pub vehicle: VehicleConfig,
+    pub thrusters: ThrusterConfig,
+    #[serde(default)]
+    pub faults: Vec<FaultProfile>,
+    #[serde(default = "CurrentParams::none")]
+    pub current: CurrentParams,
+    pub eta0: Vec<f64>,
+    #[serde(default)]
+    pub nu0: Vec<f64>,
+    #[serde(default = "d_dt")]
+    pub dt: f64,
+    #[serde(default = "d_one")]
+    pub substeps: usize,
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// Parse an open-loop config from JSON.
+pub fn parse_open_loop(json: &str) -> Result<OpenLoopConfig> {
+    let de = &mut serde_json::Deserializer::from_str(json);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        AuvError::Parse(format!("at `{path}`: {}", e.into_inner()))
+    })
+}
+
+fn open_typed<const N: usize, const M: usize, V: Vehicle<N>>(
+    c: &OpenLoopConfig,
+    v: V,
+    u_cmd: &[f64],
+) -> Result<(Log, Vec<f64>, Status)> {
+    check_positive("dt", c.dt)?;
+    if c.substeps == 0 || c.substeps > 1000 {
+        return Err(AuvError::invalid(
+            "substeps",
+            c.substeps,
+            "an integer in 1..=1000",
+        ));
+    }
+    let thr = build_thrusters::<N, M>(&c.thrusters)?;
+    let faults = build_faults::<M>(&c.faults)?;
+    check_vec("eta0", &c.eta0, N)?;
+    let eta0 = SVector::<f64, N>::from_column_slice(&c.eta0);
+    if N == 6 && eta0[4].cos().abs() < 1e-3 {
+        return Err(AuvError::invalid(
+            "eta0[4]",
+            eta0[4],
+            "a pitch angle away from ±pi/2 (Euler ZYX singularity)",
+        ));
+    }
+    let nu0 = vec_or::<N>("nu0", &c.nu0, SVector::zeros())?;
+    for (i, x) in u_cmd.iter().enumerate() {
+        check_finite(&format!("u_cmd[{}][{}]", i / M, i % M), *x)?;
+    }
+    let mut cur = GaussMarkovCurrent::new(c.current.clone(), c.seed)?;
+    let (log, x, st) = sim::open_loop(
+        &v,
+        &thr,
+        &faults,
+        &mut cur,
+        PlantState { eta: eta0, nu: nu0 },
+        u_cmd,
+        c.dt,
+        c.substeps,
+    )?;
+    let mut xf: Vec<f64> = x.eta.iter().cloned().collect();
+    xf.extend(x.nu.iter());
+    Ok((log, xf, st))
+}
+
+/// Run the open-loop plant: `u_cmd` is row-major (steps × thrusters).
+pub fn run_open_loop(c: &OpenLoopConfig, u_cmd: &[f64]) -> Result<(Log, Vec<f64>, Status)> {
+    let m = c.thrusters.count();
+    match &c.vehicle {
+        VehicleConfig::Fossen6(p) => {
+            let v = Fossen6::new(p.clone())?;
+            match m {
+                6 => open_typed::<6, 6, _>(c, v, u_cmd),
+                7 => open_typed::<6, 7, _>(c, v, u_cmd),
+                8 => open_typed::<6, 8, _>(c, v, u_cmd),
+                _ => Err(AuvError::invalid(
+                    "thrusters.b",
+                    format!("{m} thrusters"),
+                    "6, 7 or 8 thrusters for a 6-DOF vehicle",
+                )),
+            }
+        }
+        VehicleConfig::Yaw1(p) => {
+            let v = Yaw1::new(p.clone())?;
+            match m {
+                1 => open_typed::<1, 1, _>(c, v, u_cmd),
+                2 => open_typed::<1, 2, _>(c, v, u_cmd),
+                _ => Err(AuvError::invalid(
+                    "thrusters.b",
+                    format!("{m} thrusters"),
+                    "1 or 2 thrusters for a 1-DOF yaw model",
+                )),
+            }
+        }
+    }
+}
+
+/// ẋ = [η̇, ν̇] of Eq. 1 for one state (single derivative evaluation, for cross-checks).
+pub fn plant_derivative(
+    vehicle: &VehicleConfig,
+    eta: &[f64],
+    nu: &[f64],
+    tau: &[f64],
+    vc_earth: &[f64; 3],
+) -> Result<Vec<f64>> {
+    fn typed<const N: usize, V: Vehicle<N>>(
+        v: &V,
+        eta: &[f64],
+        nu: &[f64],
+        tau: &[f64],
+        vc: &[f64; 3],
+    ) -> Result<Vec<f64>> {
+        check_vec("eta", eta, N)?;
+        check_vec("nu", nu, N)?;
+        check_vec("tau", tau, N)?;
+        let x = PlantState {
+            eta: SVector::<f64, N>::from_column_slice(eta),
+            nu: SVector::from_column_slice(nu),
+        };
+        let d = crate::plant::derivative(
+            v,
+            &x,
+            &SVector::from_column_slice(tau),
+            &nalgebra::Vector3::from(*vc),
+        )?;
+        let mut out: Vec<f64> = d.eta.iter().cloned().collect();
+        out.extend(d.nu.iter());
+        Ok(out)
+    }
+    match vehicle {
+        VehicleConfig::Fossen6(p) => typed(&Fossen6::new(p.clone())?, eta, nu, tau, vc_earth),
+        VehicleConfig::Yaw1(p) => typed(&Yaw1::new(p.clone())?, eta, nu, tau, vc_earth),
+    }
+}
+
+/// The presets of the core as JSON: vehicles (`odin`, `beaver2`), thruster matrices and the
+/// paper's controller settings, so that Python reads them from the one place they are defined.
+pub fn presets_json() -> String {
+    use crate::controller::backstepping::BacksteppingSettings as Bs;
+    let odin_b = crate::thrusters::odin_b();
+    let b_rows: Vec<Vec<f64>> = (0..6)
+        .map(|i| (0..8).map(|j| odin_b[(i, j)]).collect())
+        .collect();
+    let bb = crate::thrusters::beaver2_b();
+    serde_json::json!({
+        "vehicles": {
+            "odin": VehicleConfig::Fossen6(Fossen6Params::odin()),
+            "beaver2": VehicleConfig::Yaw1(Yaw1Params::beaver2()),
+        },
+        "thrusters": {
+            "odin": {"b": b_rows, "u_min": vec![-200.0; 8], "u_max": vec![200.0; 8], "rate_min": vec![-100.0; 8], "rate_max": vec![100.0; 8]},
+            "beaver2": {"b": [[bb[0], bb[1]]], "u_min": vec![-30.0; 2], "u_max": vec![30.0; 2], "rate_min": vec![-60.0; 2], "rate_max": vec![60.0; 2]},
+        },
+        "controllers": {
+            "backstepping_odin": ControllerConfig::Backstepping(Bs::odin()),
+            "backstepping_beaver2": ControllerConfig::Backstepping(Bs::beaver2()),
+            "rpf_odin": ControllerConfig::Rpf(RpfSettings::paper()),
+            "computed_torque_odin": ControllerConfig::ComputedTorque(ComputedTorqueSettings::critically_damped(6, 1.5)),
+            "computed_torque_beaver2": ControllerConfig::ComputedTorque(ComputedTorqueSettings::critically_damped(1, 1.5)),
+        },
+        "current": CurrentParams::default(),
+    })
+    .to_string()
+}

@@ -1,0 +1,393 @@
+//! The paper's controller (§3–4): backstepping on the piecewise Lyapunov functions of Eq. 11 and
+//! Eq. 16, adaptive bound estimation (Eq. 20), constraint transfer (Eq. 22) and the
+//! desired-trajectory adjustment (Eq. 24). Generic over N DOF and M thrusters so that the same
+//! code serves the 6-DOF ODIN and the 1-DOF Beaver 2 yaw model.
+//!
+//! Everything is computed in the body frame: J^T M̂_η = M̂ J^{-1} and
+//! J^T [C_RBη η̇ + C_Aη η̇ + D_η η̇ + g_η + M̂_η a] = M̂ J^{-1}(a − J̇ ν) + Ĉ_RB(ν)ν + Ĉ_A(ν)ν + D̂(ν)ν + ĝ(η),
+//! so no 6×6 inversion is done in the loop (M̂⁻¹ and B⁺ are computed once).
+
+use super::{ControlOutput, Controller};
+use crate::error::{check_non_negative, check_positive, check_vec, AuvError, Result};
+use crate::lyapunov::{dsgn_eps, p_all, sgn_eps};
+use crate::reference::ReferenceModel;
+use crate::thrusters::ThrusterArray;
+use crate::vehicle::Vehicle;
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+/// How the fault-compensation term u2 (Eq. 19c) and its adaptive law (Eq. 20d) are formed.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultCompensation {
+    /// Eq. 19c/20d as printed: ρ̂3 ⊙ sgn(z2) scaled by φ = ‖[·]‖, the norm of the whole
+    /// earth-frame wrench, and ρ̂̇3 = Γ3 M̂_η⁻¹ (kP2 + P1) φ.
+    #[default]
+    Literal,
+    /// The documented fix (see `docs/divergence.md`): the compensation acts along the
+    /// model-based wrench itself. u2 = −B⁺ J^T (ρ̂3 ⊙ w) with w = J^{-T} τ_b, the earth-frame
+    /// bracket; since a thruster loss of fraction L removes at most L of the delivered wrench,
+    /// ρ3 = L/(1−L) multiplies the wrench, not its norm along sgn(z2). The adaptive law is
+    /// ρ̂̇3 = Γ3 ((kP2 + P1) ⊙ |w| ⊙ sgn(z2)·sgn(w))₊ − σ3 ρ̂3, projected onto [0, ρ3_max].
+    Projected,
+    /// No fault compensation (u2 = 0, Γ3 unused).
+    Off,
+}
+
+fn d_true() -> bool {
+    true
+}
+fn d_rho3_max() -> f64 {
+    1.0
+}
+fn d_leak() -> f64 {
+    0.0
+}
+
+/// Settings of the backstepping controller (vectors per DOF; the paper's ODIN values in
+/// [`BacksteppingSettings::odin`]).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BacksteppingSettings {
+    /// ε1: the desired tracking-error region of z1 (m, rad), Eq. 11.
+    pub eps1: Vec<f64>,
+    /// ε2: the region of z2 (m/s, rad/s), Eq. 16.
+    pub eps2: Vec<f64>,
+    /// g1 (c1 for Beaver 2), Eq. 15.
+    pub g1: f64,
+    /// g2 (c2), Eq. 19a.
+    pub g2: f64,
+    /// k, the exponential rate of P (Eq. 3).
+    pub k: f64,
+    /// σ (m/s, rad/s), Eq. 15.
+    pub sigma: Vec<f64>,
+    /// ω_n (rad/s) of the reference model (Eq. 9).
+    pub omega_n: f64,
+    /// ξ of the reference model.
+    pub xi: f64,
+    /// Diagonals of Γ0..Γ3 (Eq. 20).
+    pub gamma: [Vec<f64>; 4],
+    /// The desired-trajectory adjustment of Eq. 24.
+    #[serde(default = "d_true")]
+    pub adjust: bool,
+    /// Form of u2 and Eq. 20d.
+    #[serde(default)]
+    pub fault_compensation: FaultCompensation,
+    /// Upper bound of ρ̂3 for [`FaultCompensation::Projected`] (ρ3 = L/(1−L); 1 allows L ≤ 0.5).
+    #[serde(default = "d_rho3_max")]
+    pub rho3_max: f64,
+    /// Leakage σ3 (1/s) of ρ̂3 for [`FaultCompensation::Projected`].
+    #[serde(default = "d_leak")]
+    pub rho3_leak: f64,
+}
+
+impl BacksteppingSettings {
+    /// The paper's ODIN gains (§5.1, with the lost ε1 entry restored, SPEC §5).
+    pub fn odin() -> Self {
+        let g = vec![0.5, 0.5, 0.5, 0.05, 0.05, 0.05];
+        BacksteppingSettings {
+            eps1: vec![0.3, 0.3, 0.3, 0.15, 0.15, 0.15],
+            eps2: vec![0.5, 0.5, 0.5, 0.25, 0.25, 0.25],
+            g1: 2.0,
+            g2: 5.0,
+            k: 1.0,
+            sigma: vec![0.1; 6],
+            omega_n: 3.0,
+            xi: 0.7,
+            gamma: [g.clone(), g.clone(), g.clone(), g],
+            adjust: true,
+            fault_compensation: FaultCompensation::default(),
+            rho3_max: 1.0,
+            rho3_leak: 0.0,
+        }
+    }
+
+    /// The paper's Beaver 2 gains (§5.2).
+    pub fn beaver2() -> Self {
+        BacksteppingSettings {
+            eps1: vec![0.1],
+            eps2: vec![0.3],
+            g1: 2.0,
+            g2: 5.0,
+            k: 1.0,
+            sigma: vec![0.1],
+            omega_n: 3.0,
+            xi: 0.7,
+            gamma: [vec![0.001], vec![0.001], vec![0.001], vec![0.005]],
+            adjust: true,
+            fault_compensation: FaultCompensation::default(),
+            rho3_max: 1.0,
+            rho3_leak: 0.0,
+        }
+    }
+
+    /// Validate for `n` DOF: ε > 0, σ ≥ 0, gains > 0, Γ ≥ 0.
+    pub fn validate(&self, n: usize) -> Result<()> {
+        check_vec("controller.eps1", &self.eps1, n)?;
+        check_vec("controller.eps2", &self.eps2, n)?;
+        check_vec("controller.sigma", &self.sigma, n)?;
+        for i in 0..n {
+            check_positive(&format!("controller.eps1[{i}]"), self.eps1[i])?;
+            check_positive(&format!("controller.eps2[{i}]"), self.eps2[i])?;
+            check_non_negative(&format!("controller.sigma[{i}]"), self.sigma[i])?;
+        }
+        check_positive("controller.g1", self.g1)?;
+        check_positive("controller.g2", self.g2)?;
+        check_positive("controller.k", self.k)?;
+        check_positive("controller.omega_n", self.omega_n)?;
+        check_positive("controller.xi", self.xi)?;
+        for (j, g) in self.gamma.iter().enumerate() {
+            check_vec(&format!("controller.gamma[{j}]"), g, n)?;
+            for (i, x) in g.iter().enumerate() {
+                check_non_negative(&format!("controller.gamma[{j}][{i}]"), *x)?;
+            }
+        }
+        check_positive("controller.rho3_max", self.rho3_max)?;
+        check_non_negative("controller.rho3_leak", self.rho3_leak)?;
+        if self.k * self.eps1.iter().cloned().fold(0.0, f64::max) > 50.0 {
+            return Err(AuvError::invalid(
+                "controller.k",
+                self.k,
+                "k * eps1 <= 50 (exp(k(|z|-eps)) overflows otherwise)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The backstepping adaptive region-tracking fault-tolerant controller.
+#[derive(Clone, Debug)]
+pub struct Backstepping<const N: usize, const M: usize, V: Vehicle<N>> {
+    pub nominal: V,
+    pub thrusters: ThrusterArray<N, M>,
+    pub dt: f64,
+    eps1: SVector<f64, N>,
+    eps2: SVector<f64, N>,
+    sigma: SVector<f64, N>,
+    gamma: [SVector<f64, N>; 4],
+    pub settings: BacksteppingSettings,
+    pub reference: ReferenceModel<N>,
+    pub rho_hat: [SVector<f64, N>; 4],
+    /// M̂⁻¹ B, computed once (Eq. 24).
+    minv_b: SMatrix<f64, N, M>,
+    started: bool,
+}
+
+/// Intermediate quantities of one evaluation of the law.
+struct Law<const N: usize, const M: usize> {
+    u: SVector<f64, M>,
+    phi: f64,
+    /// J^{-T} τ_b, the earth-frame bracket of Eq. 19a.
+    w: SVector<f64, N>,
+}
+
+impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
+    /// Build from validated settings; `nominal` is the controller's model (M̂, Ĉ, D̂, ĝ).
+    pub fn new(
+        settings: BacksteppingSettings,
+        nominal: V,
+        thrusters: ThrusterArray<N, M>,
+        dt: f64,
+    ) -> Result<Self> {
+        settings.validate(N)?;
+        check_positive("dt", dt)?;
+        let v = |x: &Vec<f64>| SVector::<f64, N>::from_column_slice(x);
+        let minv_b = nominal.mass_inv() * thrusters.b;
+        Ok(Backstepping {
+            eps1: v(&settings.eps1),
+            eps2: v(&settings.eps2),
+            sigma: v(&settings.sigma),
+            gamma: std::array::from_fn(|j| v(&settings.gamma[j])),
+            reference: ReferenceModel::new(settings.omega_n, settings.xi, SVector::zeros()),
+            rho_hat: [SVector::zeros(); 4],
+            minv_b,
+            started: false,
+            nominal,
+            thrusters,
+            dt,
+            settings,
+        })
+    }
+
+    /// Reset the internal state (reference model at rest on `eta_d0`, ρ̂ = 0).
+    pub fn reset(&mut self, eta_d0: &SVector<f64, N>) {
+        self.reference = ReferenceModel::new(self.settings.omega_n, self.settings.xi, *eta_d0);
+        self.rho_hat = [SVector::zeros(); 4];
+        self.started = true;
+    }
+
+    /// Eq. 19a–c for a given α̇ (through η̈_R): returns u = u0 + u1 + u2 and φ.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn law(
+        &self,
+        alpha_dot: &SVector<f64, N>,
+        z2: &SVector<f64, N>,
+        s2: &SVector<f64, N>,
+        p1z2: &SVector<f64, N>,
+        j: &SMatrix<f64, N, N>,
+        j_inv: &SMatrix<f64, N, N>,
+        j_dot_nu: &SVector<f64, N>,
+        n_hat: &SVector<f64, N>,
+        eta_dot_norm: f64,
+    ) -> Law<N, M> {
+        let _ = z2;
+        let st = &self.settings;
+        let b_pinv = &self.thrusters.b_pinv;
+        let m_hat = self.nominal.mass();
+        // a = α̇ − (g2 + 1) P1(z2) sgn(z2)
+        let a = alpha_dot - p1z2.component_mul(s2) * (st.g2 + 1.0);
+        // τ_b = J^T [·] of Eq. 19a (body frame)
+        let tau_b = m_hat * (j_inv * (a - j_dot_nu)) + n_hat;
+        let w = j_inv.transpose() * tau_b;
+        let phi = w.norm();
+        let u0 = b_pinv * tau_b;
+        // Eq. 19b: −B⁺ J^T M̂_η (ρ̂0 + ρ̂1‖η̇‖ + ρ̂2‖η̇‖²) ⊙ sgn(z2), J^T M̂_η = M̂ J⁻¹
+        let r = &self.rho_hat;
+        let bound =
+            (r[0] + r[1] * eta_dot_norm + r[2] * (eta_dot_norm * eta_dot_norm)).component_mul(s2);
+        let u1 = -(b_pinv * (m_hat * (j_inv * bound)));
+        let u2 = match st.fault_compensation {
+            FaultCompensation::Literal => {
+                -(b_pinv * (j.transpose() * r[3].component_mul(s2))) * phi
+            }
+            FaultCompensation::Projected => -(b_pinv * (j.transpose() * r[3].component_mul(&w))),
+            FaultCompensation::Off => SVector::zeros(),
+        };
+        Law {
+            u: u0 + u1 + u2,
+            phi,
+            w,
+        }
+    }
+}
+
+impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Backstepping<N, M, V> {
+    fn step(
+        &mut self,
+        _t: f64,
+        eta: &SVector<f64, N>,
+        nu: &SVector<f64, N>,
+        eta_d: &SVector<f64, N>,
+        u_prev: &SVector<f64, M>,
+        out: &mut ControlOutput<N, M>,
+    ) -> Result<()> {
+        if !self.started {
+            self.reset(eta_d);
+        }
+        let st = &self.settings;
+        let (k, g1) = (st.k, st.g1);
+        let j = self.nominal.J(eta)?;
+        let j_inv = self.nominal.J_inv(eta);
+        let j_dot_nu = self.nominal.J_dot(eta, nu)? * nu;
+        let n_hat = self.nominal.forces(eta, nu, nu);
+        let eta_dot = j * nu;
+        let eta_dot_norm = eta_dot.norm();
+        let eta_r = self.reference.eta_r;
+        let eta_r_dot = self.reference.eta_r_dot;
+        // Eq. 10
+        let z1 = eta - eta_r;
+        let z1_dot = eta_dot - eta_r_dot;
+        // Eq. 15 and its derivative df/dz1 (elementwise)
+        let mut f = SVector::<f64, N>::zeros();
+        let mut fp = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            let [p0, p1, p2, p3] = p_all(z1[i], self.eps1[i], k);
+            let _ = p0;
+            let s1 = sgn_eps(z1[i], self.eps1[i]);
+            let s1p = dsgn_eps(z1[i], self.eps1[i]);
+            let a = k * p3 + p2;
+            let ap = (k * k * p3 + 2.0 * k * p2 + p1) * z1[i].signum();
+            let c = self.eps2[i] + self.sigma[i];
+            f[i] = -(g1 + 0.25) * a * s1 - c * s1;
+            fp[i] = -(g1 + 0.25) * (ap * s1 + a * s1p) - c * s1p;
+        }
+        let alpha = f + eta_r_dot;
+        let z2 = eta_dot - alpha;
+        let mut s2 = SVector::<f64, N>::zeros();
+        let mut p1z2 = SVector::<f64, N>::zeros();
+        let mut g = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            let [_, p1, p2, _] = p_all(z2[i], self.eps2[i], k);
+            s2[i] = sgn_eps(z2[i], self.eps2[i]);
+            p1z2[i] = p1;
+            g[i] = k * p2 + p1;
+        }
+        // Eq. 9 with the raw η_d, then α̇ = df/dt + η̈_R
+        let eta_r_ddot = self.reference.accel(eta_d);
+        let fz = fp.component_mul(&z1_dot);
+        let law_star = self.law(
+            &(fz + eta_r_ddot),
+            &z2,
+            &s2,
+            &p1z2,
+            &j,
+            &j_inv,
+            &j_dot_nu,
+            &n_hat,
+            eta_dot_norm,
+        );
+        let u_star = law_star.u;
+        // Eq. 22: the single constraint window from the previous applied thrust
+        let (lo, hi) = self.thrusters.limits.window(u_prev, self.dt);
+        let u_clip = u_star.zip_zip_map(&lo, &hi, |x, l, h| x.max(l).min(h));
+        let (law_final, eta_d_adj) = if st.adjust {
+            // Eq. 24: η'_d = η_d + (ω_n² J^T M̂_η)⁻¹ B u*(δ(u*) − 1) = η_d + J M̂⁻¹ B (clip(u*) − u*) / ω_n²
+            let shift_acc = j * (self.minv_b * (u_clip - u_star));
+            let wn2 = st.omega_n * st.omega_n;
+            let eta_d_adj = eta_d + shift_acc / wn2;
+            let law = self.law(
+                &(fz + eta_r_ddot + shift_acc),
+                &z2,
+                &s2,
+                &p1z2,
+                &j,
+                &j_inv,
+                &j_dot_nu,
+                &n_hat,
+                eta_dot_norm,
+            );
+            (law, eta_d_adj)
+        } else {
+            (law_star, *eta_d)
+        };
+        // report what was used this step
+        out.u_star = u_star;
+        out.u = law_final.u;
+        out.z1 = z1;
+        out.z2 = z2;
+        out.alpha = alpha;
+        out.eta_r = eta_r;
+        out.eta_d_adj = eta_d_adj;
+        out.rho_hat = self.rho_hat;
+        out.phi = law_final.phi;
+        // Eq. 20a–d, explicit Euler over T
+        let dt = self.dt;
+        let gm = &self.gamma;
+        self.rho_hat[0] += gm[0].component_mul(&g) * dt;
+        self.rho_hat[1] += gm[1].component_mul(&g) * (dt * eta_dot_norm);
+        self.rho_hat[2] += gm[2].component_mul(&g) * (dt * eta_dot_norm * eta_dot_norm);
+        match st.fault_compensation {
+            FaultCompensation::Literal => {
+                // Γ3 M̂_η⁻¹ (kP2 + P1) φ with M̂_η⁻¹ = J M̂⁻¹ J^T
+                let minv_eta_g = j * (self.nominal.mass_inv() * (j.transpose() * g));
+                self.rho_hat[3] += gm[3].component_mul(&minv_eta_g) * (dt * law_final.phi);
+            }
+            FaultCompensation::Projected => {
+                let w = &law_final.w;
+                for i in 0..N {
+                    // grows only when the error lies along the wrench the thrusters fail to give
+                    let drive =
+                        (g[i] * w[i].abs() * (s2[i] * w[i].signum())).max(0.0) / w.norm().max(1.0);
+                    let r = self.rho_hat[3][i]
+                        + dt * (gm[3][i] * drive - st.rho3_leak * self.rho_hat[3][i]);
+                    self.rho_hat[3][i] = r.clamp(0.0, st.rho3_max);
+                }
+            }
+            FaultCompensation::Off => {}
+        }
+        // Eq. 9 driven by η'_d over one interval
+        self.reference.step(&eta_d_adj, dt);
+        Ok(())
+    }
+}

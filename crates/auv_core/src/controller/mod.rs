@@ -1,0 +1,67 @@
+//! Controllers that close the loop: the paper's backstepping adaptive region-tracking
+//! fault-tolerant controller ([`backstepping`]), the region-potential-function comparison
+//! controller of Li et al. (2010) / Ismail et al. (2014) ([`rpf`]), and a precise-tracking
+//! computed-torque baseline ([`computed_torque`]). All run at the control interval T with a
+//! zero-order hold and see the previously applied thrust u(t − T).
+
+pub mod backstepping;
+pub mod computed_torque;
+pub mod rpf;
+
+use crate::error::Result;
+use crate::vehicle::Vehicle;
+use nalgebra::SVector;
+
+/// What a controller reports each control interval (fixed size: no allocation per step).
+#[derive(Clone, Copy, Debug)]
+pub struct ControlOutput<const N: usize, const M: usize> {
+    /// u*: the law's output before constraint handling (N per thruster).
+    pub u_star: SVector<f64, M>,
+    /// u: the output after the controller's constraint handling (what it commands).
+    pub u: SVector<f64, M>,
+    /// z1 = η − η_R (Eq. 10) for backstepping; the tracking error η − η_d otherwise.
+    pub z1: SVector<f64, N>,
+    /// z2 = η̇ − α (Eq. 10); the sliding variable s for the comparison controller.
+    pub z2: SVector<f64, N>,
+    /// α (Eq. 15); the reference velocity η̇_r for the comparison controller.
+    pub alpha: SVector<f64, N>,
+    /// η_R used this step (Eq. 9); η_d for controllers without reference model.
+    pub eta_r: SVector<f64, N>,
+    /// η'_d fed to the reference model (Eq. 24), η_d if the adjustment is off.
+    pub eta_d_adj: SVector<f64, N>,
+    /// ρ̂_0..ρ̂_3 used this step (Eq. 20); zeros for other controllers.
+    pub rho_hat: [SVector<f64, N>; 4],
+    /// φ of Eq. 19c (norm of the earth-frame bracket).
+    pub phi: f64,
+}
+
+impl<const N: usize, const M: usize> Default for ControlOutput<N, M> {
+    fn default() -> Self {
+        ControlOutput {
+            u_star: SVector::zeros(),
+            u: SVector::zeros(),
+            z1: SVector::zeros(),
+            z2: SVector::zeros(),
+            alpha: SVector::zeros(),
+            eta_r: SVector::zeros(),
+            eta_d_adj: SVector::zeros(),
+            rho_hat: [SVector::zeros(); 4],
+            phi: 0.0,
+        }
+    }
+}
+
+/// One controller of the closed loop, for N DOF and M thrusters.
+pub trait Controller<const N: usize, const M: usize, V: Vehicle<N>>: Send {
+    /// Compute the command at time `t` from the measured η, ν, the desired η_d(t) and the
+    /// previously applied thrust; updates the controller's internal state by one interval.
+    fn step(
+        &mut self,
+        t: f64,
+        eta: &SVector<f64, N>,
+        nu: &SVector<f64, N>,
+        eta_d: &SVector<f64, N>,
+        u_prev: &SVector<f64, M>,
+        out: &mut ControlOutput<N, M>,
+    ) -> Result<()>;
+}

@@ -1,0 +1,86 @@
+//! Errors of the core. Every fallible public entry point returns [`AuvError`]; the Python
+//! binding turns each variant into a Python exception whose message names the parameter.
+
+use thiserror::Error;
+
+/// An error from validating input or from evaluating the model.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum AuvError {
+    /// A parameter failed validation: `name` is its path (e.g. `controller.eps1[2]`),
+    /// `value` what was given, `expected` what is accepted.
+    #[error("invalid parameter `{name}` = {value}: expected {expected}")]
+    InvalidParameter {
+        name: String,
+        value: String,
+        expected: String,
+    },
+    /// The Euler-angle kinematics is singular (pitch at ±90°), see Eq. 1 and `Tzyx`.
+    #[error("attitude singularity: pitch theta = {theta} rad is within {margin:e} of ±pi/2, where Tzyx (Euler ZYX) is singular")]
+    Singular { theta: f64, margin: f64 },
+    /// A combination that the core does not provide (e.g. a DOF/thruster count pair).
+    #[error("unsupported: {0}")]
+    Unsupported(String),
+    /// A scenario could not be parsed (TOML/JSON syntax or type error).
+    #[error("could not read scenario: {0}")]
+    Parse(String),
+}
+
+impl AuvError {
+    /// Shorthand for [`AuvError::InvalidParameter`].
+    pub fn invalid(
+        name: impl Into<String>,
+        value: impl std::fmt::Display,
+        expected: impl Into<String>,
+    ) -> Self {
+        AuvError::InvalidParameter {
+            name: name.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+}
+
+/// Result alias of the core.
+pub type Result<T> = std::result::Result<T, AuvError>;
+
+/// Check that `x` is finite; `name` is reported in the error.
+pub fn check_finite(name: &str, x: f64) -> Result<()> {
+    if x.is_finite() {
+        Ok(())
+    } else {
+        Err(AuvError::invalid(name, x, "a finite number"))
+    }
+}
+
+/// Check that `x` is finite and strictly positive.
+pub fn check_positive(name: &str, x: f64) -> Result<()> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(AuvError::invalid(name, x, "a finite number > 0"))
+    }
+}
+
+/// Check that `x` is finite and not negative.
+pub fn check_non_negative(name: &str, x: f64) -> Result<()> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        Err(AuvError::invalid(name, x, "a finite number >= 0"))
+    }
+}
+
+/// Check that a slice has length `n` and finite entries.
+pub fn check_vec(name: &str, v: &[f64], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(AuvError::invalid(
+            name,
+            format!("a list of length {}", v.len()),
+            format!("a list of {n} numbers"),
+        ));
+    }
+    for (i, x) in v.iter().enumerate() {
+        check_finite(&format!("{name}[{i}]"), *x)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,296 @@
+//! Thruster faults as data: loss of effectiveness K(t) of Eq. 4, τ = B (I − K(t)) u, with
+//! k_ii ∈ [0, 1] (0 healthy, 1 failed), and a thruster stuck at a fixed output.
+
+use crate::error::{check_finite, check_positive, AuvError, Result};
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+fn d20() -> f64 {
+    20.0
+}
+fn d05() -> f64 {
+    0.5
+}
+fn d10() -> f64 {
+    10.0
+}
+
+/// The fault profile of one thruster (times in s from the start of the run).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FaultProfile {
+    /// Healthy: k = 0.
+    #[default]
+    None,
+    /// Eq. 26 (ramp + sine), read continuously: 0 before t0; 0.29/30 (t−t0) + 0.01 sin(π/5 (t−t0))
+    /// for t0 ≤ t < t0+30; 0.29 + 0.01 sin(π/10 (t−t0−30)) after.
+    Eq26 {
+        #[serde(default = "d20")]
+        onset: f64,
+    },
+    /// Eq. 27 (exponential), from t0: final · (1 − exp(−(t−t0)/τ)).
+    Eq27 {
+        #[serde(default = "d20")]
+        onset: f64,
+        #[serde(default = "d05")]
+        r#final: f64,
+        #[serde(default = "d10")]
+        tau: f64,
+    },
+    /// Total failure from `onset`: k = 1.
+    Total { onset: f64 },
+    /// Constant loss of effectiveness k from `onset`.
+    Constant { onset: f64, k: f64 },
+    /// Intermittent: k during the first `duty` fraction of every `period` (s) from `onset`.
+    Intermittent {
+        onset: f64,
+        period: f64,
+        duty: f64,
+        k: f64,
+    },
+    /// Stuck: from `onset` the thruster delivers `value` (N) whatever it is commanded (k = 0).
+    Stuck { onset: f64, value: f64 },
+}
+
+impl FaultProfile {
+    /// Validate the parameters; `name` is the path reported in errors.
+    pub fn validate(&self, name: &str) -> Result<()> {
+        let unit = |n: &str, k: f64| -> Result<()> {
+            if (0.0..=1.0).contains(&k) {
+                Ok(())
+            } else {
+                Err(AuvError::invalid(
+                    format!("{name}.{n}"),
+                    k,
+                    "a number in [0, 1]",
+                ))
+            }
+        };
+        match *self {
+            FaultProfile::None => Ok(()),
+            FaultProfile::Eq26 { onset } | FaultProfile::Total { onset } => {
+                check_finite(&format!("{name}.onset"), onset)
+            }
+            FaultProfile::Eq27 {
+                onset,
+                r#final,
+                tau,
+            } => {
+                check_finite(&format!("{name}.onset"), onset)?;
+                unit("final", r#final)?;
+                check_positive(&format!("{name}.tau"), tau)
+            }
+            FaultProfile::Constant { onset, k } => {
+                check_finite(&format!("{name}.onset"), onset)?;
+                unit("k", k)
+            }
+            FaultProfile::Intermittent {
+                onset,
+                period,
+                duty,
+                k,
+            } => {
+                check_finite(&format!("{name}.onset"), onset)?;
+                check_positive(&format!("{name}.period"), period)?;
+                unit("duty", duty)?;
+                unit("k", k)
+            }
+            FaultProfile::Stuck { onset, value } => {
+                check_finite(&format!("{name}.onset"), onset)?;
+                check_finite(&format!("{name}.value"), value)
+            }
+        }
+    }
+
+    /// Loss of effectiveness k_ii(t) ∈ [0, 1].
+    #[inline]
+    pub fn k(&self, t: f64) -> f64 {
+        let k = match *self {
+            FaultProfile::None | FaultProfile::Stuck { .. } => 0.0,
+            FaultProfile::Eq26 { onset } => {
+                let s = t - onset;
+                if s < 0.0 {
+                    0.0
+                } else if s < 30.0 {
+                    0.29 / 30.0 * s + 0.01 * (PI / 5.0 * s).sin()
+                } else {
+                    0.29 + 0.01 * (PI / 10.0 * (s - 30.0)).sin()
+                }
+            }
+            FaultProfile::Eq27 {
+                onset,
+                r#final,
+                tau,
+            } => {
+                if t < onset {
+                    0.0
+                } else {
+                    r#final * (1.0 - (-(t - onset) / tau).exp())
+                }
+            }
+            FaultProfile::Total { onset } => {
+                if t >= onset {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            FaultProfile::Constant { onset, k } => {
+                if t >= onset {
+                    k
+                } else {
+                    0.0
+                }
+            }
+            FaultProfile::Intermittent {
+                onset,
+                period,
+                duty,
+                k,
+            } => {
+                if t >= onset && (t - onset).rem_euclid(period) < duty * period {
+                    k
+                } else {
+                    0.0
+                }
+            }
+        };
+        k.clamp(0.0, 1.0)
+    }
+
+    /// The stuck output (N) at time t, if the thruster is stuck then.
+    #[inline]
+    pub fn stuck(&self, t: f64) -> Option<f64> {
+        match *self {
+            FaultProfile::Stuck { onset, value } if t >= onset => Some(value),
+            _ => None,
+        }
+    }
+}
+
+/// One profile per thruster.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FaultSet<const M: usize> {
+    pub profiles: [FaultProfile; M],
+}
+
+impl<const M: usize> FaultSet<M> {
+    /// All thrusters healthy.
+    pub fn healthy() -> Self {
+        FaultSet {
+            profiles: std::array::from_fn(|_| FaultProfile::None),
+        }
+    }
+
+    /// From a list of M profiles (validated).
+    pub fn from_slice(list: &[FaultProfile]) -> Result<Self> {
+        if list.len() != M {
+            return Err(AuvError::invalid(
+                "faults",
+                format!("{} profiles", list.len()),
+                format!("one profile per thruster ({M})"),
+            ));
+        }
+        for (i, p) in list.iter().enumerate() {
+            p.validate(&format!("faults[{i}]"))?;
+        }
+        Ok(FaultSet {
+            profiles: std::array::from_fn(|i| list[i].clone()),
+        })
+    }
+
+    /// diag(K(t)).
+    #[inline]
+    pub fn k(&self, t: f64) -> SVector<f64, M> {
+        SVector::from_fn(|i, _| self.profiles[i].k(t))
+    }
+
+    /// Override the applied thrust of stuck thrusters (in place).
+    #[inline]
+    pub fn apply_stuck(&self, t: f64, applied: &mut SVector<f64, M>) {
+        for i in 0..M {
+            if let Some(v) = self.profiles[i].stuck(t) {
+                applied[i] = v;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn eq26_point_by_point() {
+        let f = FaultProfile::Eq26 { onset: 20.0 };
+        assert_eq!(f.k(0.0), 0.0);
+        assert_eq!(f.k(19.999), 0.0);
+        assert_relative_eq!(f.k(20.0), 0.0, epsilon = 1e-15);
+        assert_relative_eq!(
+            f.k(35.0),
+            0.29 / 30.0 * 15.0 + 0.01 * (PI / 5.0 * 15.0).sin(),
+            epsilon = 1e-15
+        );
+        assert_relative_eq!(f.k(22.5), 0.29 / 30.0 * 2.5 + 0.01, epsilon = 1e-12);
+        // continuous at t = 50
+        assert_relative_eq!(f.k(50.0 - 1e-9), f.k(50.0), epsilon = 1e-9);
+        assert_relative_eq!(f.k(50.0), 0.29, epsilon = 1e-12);
+        assert_relative_eq!(f.k(55.0), 0.29 + 0.01 * (PI / 2.0).sin(), epsilon = 1e-12);
+        assert_relative_eq!(f.k(100.0), 0.29 + 0.01 * (5.0 * PI).sin(), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn eq27_point_by_point() {
+        let f = FaultProfile::Eq27 {
+            onset: 20.0,
+            r#final: 0.5,
+            tau: 10.0,
+        };
+        assert_eq!(f.k(10.0), 0.0);
+        assert_eq!(f.k(20.0), 0.0);
+        assert_relative_eq!(f.k(30.0), 0.5 * (1.0 - (-1.0f64).exp()), epsilon = 1e-15);
+        assert_relative_eq!(f.k(100.0), 0.5 * (1.0 - (-8.0f64).exp()), epsilon = 1e-15);
+    }
+
+    #[test]
+    fn other_profiles() {
+        assert_eq!(FaultProfile::Total { onset: 20.0 }.k(19.0), 0.0);
+        assert_eq!(FaultProfile::Total { onset: 20.0 }.k(20.0), 1.0);
+        let i = FaultProfile::Intermittent {
+            onset: 10.0,
+            period: 4.0,
+            duty: 0.25,
+            k: 0.8,
+        };
+        assert_eq!(i.k(9.0), 0.0);
+        assert_eq!(i.k(10.5), 0.8);
+        assert_eq!(i.k(11.5), 0.0);
+        assert_eq!(i.k(14.2), 0.8);
+        let s = FaultProfile::Stuck {
+            onset: 5.0,
+            value: 12.0,
+        };
+        assert_eq!(s.stuck(4.0), None);
+        assert_eq!(s.stuck(6.0), Some(12.0));
+        assert!(FaultProfile::Constant { onset: 0.0, k: 1.5 }
+            .validate("f")
+            .is_err());
+    }
+
+    #[test]
+    fn serde_form() {
+        let f: FaultProfile = serde_json::from_str(r#"{"kind": "eq27", "onset": 20}"#).unwrap();
+        assert_eq!(
+            f,
+            FaultProfile::Eq27 {
+                onset: 20.0,
+                r#final: 0.5,
+                tau: 10.0
+            }
+        );
+        let n: FaultProfile = serde_json::from_str(r#"{"kind": "none"}"#).unwrap();
+        assert_eq!(n, FaultProfile::None);
+    }
+}

@@ -1,0 +1,211 @@
+//! Kinematics of Eq. 1: η̇ = J(η) ν, with η = [x, y, z, φ, θ, ψ] in the earth frame (NED,
+//! ZYX Euler angles, rad) and ν = [u, v, w, p, q, r] in the body frame. Fossen (2011) §2.2.
+
+use crate::error::{AuvError, Result};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+
+/// |cos θ| below which `Tzyx` is treated as singular (θ within ≈ 5.7e-5° of ±90°).
+pub const COS_THETA_MIN: f64 = 1e-6;
+
+/// Skew-symmetric matrix S(a) with S(a) b = a × b (Fossen 2011, Eq. 2.9).
+#[inline]
+pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a[2], a[1], a[2], 0.0, -a[0], -a[1], a[0], 0.0)
+}
+
+/// Rotation matrix body → NED, R_zyx(φ, θ, ψ) = R_z(ψ) R_y(θ) R_x(φ) (Fossen 2011, Eq. 2.18).
+#[allow(non_snake_case)]
+#[inline]
+pub fn Rzyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
+    let (sphi, cphi) = phi.sin_cos();
+    let (sth, cth) = theta.sin_cos();
+    let (spsi, cpsi) = psi.sin_cos();
+    Matrix3::new(
+        cpsi * cth,
+        -spsi * cphi + cpsi * sth * sphi,
+        spsi * sphi + cpsi * cphi * sth,
+        spsi * cth,
+        cpsi * cphi + sphi * sth * spsi,
+        -cpsi * sphi + sth * spsi * cphi,
+        -sth,
+        cth * sphi,
+        cth * cphi,
+    )
+}
+
+/// Angular-velocity transformation T_θ(φ, θ): [φ̇, θ̇, ψ̇] = T ω (Fossen 2011, Eq. 2.29).
+/// Singular at θ = ±90°: returns [`AuvError::Singular`] there.
+#[allow(non_snake_case)]
+#[inline]
+pub fn Tzyx(phi: f64, theta: f64) -> Result<Matrix3<f64>> {
+    let (sphi, cphi) = phi.sin_cos();
+    let (sth, cth) = theta.sin_cos();
+    if cth.abs() < COS_THETA_MIN || !cth.is_finite() {
+        return Err(AuvError::Singular {
+            theta,
+            margin: COS_THETA_MIN,
+        });
+    }
+    let tth = sth / cth;
+    Ok(Matrix3::new(
+        1.0,
+        sphi * tth,
+        cphi * tth,
+        0.0,
+        cphi,
+        -sphi,
+        0.0,
+        sphi / cth,
+        cphi / cth,
+    ))
+}
+
+/// Inverse of `Tzyx`, defined everywhere: ω = T⁻¹ [φ̇, θ̇, ψ̇] (Fossen 2011, Eq. 2.28).
+#[allow(non_snake_case)]
+#[inline]
+pub fn Tzyx_inv(phi: f64, theta: f64) -> Matrix3<f64> {
+    let (sphi, cphi) = phi.sin_cos();
+    let (sth, cth) = theta.sin_cos();
+    Matrix3::new(
+        1.0,
+        0.0,
+        -sth,
+        0.0,
+        cphi,
+        cth * sphi,
+        0.0,
+        -sphi,
+        cth * cphi,
+    )
+}
+
+#[inline]
+fn block_diag(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix6<f64> {
+    let mut j = Matrix6::zeros();
+    j.fixed_view_mut::<3, 3>(0, 0).copy_from(a);
+    j.fixed_view_mut::<3, 3>(3, 3).copy_from(b);
+    j
+}
+
+/// J(η) = diag(R_zyx, T_θ) (Eq. 1; Fossen 2011, Eq. 2.40).
+#[allow(non_snake_case)]
+pub fn J(eta: &Vector6<f64>) -> Result<Matrix6<f64>> {
+    let t = Tzyx(eta[3], eta[4])?;
+    Ok(block_diag(&Rzyx(eta[3], eta[4], eta[5]), &t))
+}
+
+/// J(η)⁻¹ = diag(R_zyxᵀ, T_θ⁻¹), defined for every attitude.
+#[allow(non_snake_case)]
+pub fn J_inv(eta: &Vector6<f64>) -> Matrix6<f64> {
+    block_diag(
+        &Rzyx(eta[3], eta[4], eta[5]).transpose(),
+        &Tzyx_inv(eta[3], eta[4]),
+    )
+}
+
+/// J̇(η, ν) = diag(R S(ω), Ṫ_θ), with Ṫ = ∂T/∂φ φ̇ + ∂T/∂θ θ̇ and [φ̇, θ̇, ψ̇] = T ω.
+#[allow(non_snake_case)]
+pub fn J_dot(eta: &Vector6<f64>, nu: &Vector6<f64>) -> Result<Matrix6<f64>> {
+    let (phi, theta) = (eta[3], eta[4]);
+    let omega = Vector3::new(nu[3], nu[4], nu[5]);
+    let t = Tzyx(phi, theta)?;
+    let rates = t * omega;
+    let (sphi, cphi) = phi.sin_cos();
+    let (sth, cth) = theta.sin_cos();
+    let tth = sth / cth;
+    let c2 = cth * cth;
+    let dt_dphi = Matrix3::new(
+        0.0,
+        cphi * tth,
+        -sphi * tth,
+        0.0,
+        -sphi,
+        -cphi,
+        0.0,
+        cphi / cth,
+        -sphi / cth,
+    );
+    let dt_dtheta = Matrix3::new(
+        0.0,
+        sphi / c2,
+        cphi / c2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        sphi * sth / c2,
+        cphi * sth / c2,
+    );
+    let t_dot = dt_dphi * rates[0] + dt_dtheta * rates[1];
+    let r_dot = Rzyx(phi, theta, eta[5]) * skew(&omega);
+    Ok(block_diag(&r_dot, &t_dot))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    fn eta_of(phi: f64, theta: f64, psi: f64) -> Vector6<f64> {
+        Vector6::new(1.0, -2.0, 3.0, phi, theta, psi)
+    }
+
+    proptest! {
+        #[test]
+        fn rotation_is_orthogonal(phi in -3.1f64..3.1, theta in -1.5f64..1.5, psi in -6.0f64..6.0) {
+            let r = Rzyx(phi, theta, psi);
+            let i = r.transpose() * r;
+            prop_assert!((i - Matrix3::identity()).norm() < 1e-12);
+            prop_assert!((r.determinant() - 1.0).abs() < 1e-12);
+        }
+
+        #[test]
+        fn j_times_j_inv_is_identity(phi in -3.1f64..3.1, theta in -1.5f64..1.5, psi in -6.0f64..6.0) {
+            let eta = eta_of(phi, theta, psi);
+            let prod = J(&eta).unwrap() * J_inv(&eta);
+            prop_assert!((prod - Matrix6::identity()).norm() < 1e-9);
+        }
+
+        #[test]
+        fn j_dot_matches_finite_differences(
+            phi in -1.5f64..1.5, theta in -1.2f64..1.2, psi in -3.0f64..3.0,
+            p in -1.0f64..1.0, q in -1.0f64..1.0, r in -1.0f64..1.0,
+        ) {
+            let eta = eta_of(phi, theta, psi);
+            let nu = Vector6::new(0.3, -0.2, 0.1, p, q, r);
+            let h = 1e-6;
+            let eta_dot = J(&eta).unwrap() * nu;
+            let jp = J(&(eta + eta_dot * h)).unwrap();
+            let jm = J(&(eta - eta_dot * h)).unwrap();
+            let fd = (jp - jm) / (2.0 * h);
+            let an = J_dot(&eta, &nu).unwrap();
+            prop_assert!((fd - an).norm() < 1e-6 * (1.0 + an.norm()), "fd {fd} an {an}");
+        }
+    }
+
+    #[test]
+    fn skew_is_cross_product() {
+        let a = Vector3::new(1.0, 2.0, 3.0);
+        let b = Vector3::new(-0.5, 0.25, 4.0);
+        assert_relative_eq!(skew(&a) * b, a.cross(&b), epsilon = 1e-14);
+    }
+
+    #[test]
+    fn tzyx_singular_at_90_degrees() {
+        let err = Tzyx(0.1, std::f64::consts::FRAC_PI_2).unwrap_err();
+        assert!(matches!(err, AuvError::Singular { .. }));
+        assert!(J(&eta_of(0.0, -std::f64::consts::FRAC_PI_2, 0.0)).is_err());
+        assert!(Tzyx(0.1, 1.55).is_ok());
+    }
+
+    #[test]
+    fn tzyx_inverse() {
+        let t = Tzyx(0.4, -0.7).unwrap();
+        assert_relative_eq!(
+            t * Tzyx_inv(0.4, -0.7),
+            Matrix3::identity(),
+            epsilon = 1e-12
+        );
+    }
+}

@@ -1,0 +1,552 @@
+//! Simulation loops: the open-loop plant under a thrust-command sequence, and the closed loop
+//! (controller at T with zero-order hold, thrusters with amplitude/rate saturation and faults,
+//! RK4 plant, Gauss–Markov current, optional measurement noise). Columnar logs preallocated once;
+//! online summary metrics; a status that says when and why a run stopped.
+
+use crate::controller::{ControlOutput, Controller};
+use crate::current::GaussMarkovCurrent;
+use crate::error::{AuvError, Result};
+use crate::faults::FaultSet;
+use crate::plant::{self, PlantState};
+use crate::thrusters::ThrusterArray;
+use crate::trajectory::Trajectory;
+use crate::vehicle::Vehicle;
+use nalgebra::{SVector, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::Serialize;
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum Status {
+    /// Reached t_final.
+    Finished,
+    /// Stopped at time `t` because `quantity` (with `value`) left its finite/physical range.
+    Diverged {
+        t: f64,
+        quantity: String,
+        value: f64,
+    },
+    /// Stopped at time `t` on request (Ctrl-C).
+    Interrupted { t: f64 },
+}
+
+impl Status {
+    /// "finished", "diverged" or "interrupted".
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Finished => "finished",
+            Status::Diverged { .. } => "diverged",
+            Status::Interrupted { .. } => "interrupted",
+        }
+    }
+
+    /// A sentence for people.
+    pub fn message(&self) -> String {
+        match self {
+            Status::Finished => "finished".into(),
+            Status::Diverged { t, quantity, value } => {
+                format!("diverged at t = {t:.2} s: {quantity} = {value:e} left its range")
+            }
+            Status::Interrupted { t } => format!("interrupted at t = {t:.2} s"),
+        }
+    }
+}
+
+/// Bounds past which a run is declared diverged (physical sanity, not control targets).
+#[derive(Clone, Debug, Serialize)]
+pub struct DivergenceLimits {
+    /// |η position| (m).
+    pub max_position: f64,
+    /// |ν| components (m/s, rad/s).
+    pub max_velocity: f64,
+    /// |θ| (rad): the Euler-angle singularity is at π/2.
+    pub max_pitch: f64,
+    /// |u*| (N): the law's raw output.
+    pub max_command: f64,
+}
+
+impl Default for DivergenceLimits {
+    fn default() -> Self {
+        DivergenceLimits {
+            max_position: 1e4,
+            max_velocity: 50.0,
+            max_pitch: 89.0_f64.to_radians(),
+            max_command: 1e7,
+        }
+    }
+}
+
+/// Named columnar time series, preallocated for the whole run.
+#[derive(Clone, Debug, Default)]
+pub struct Log {
+    /// (name, width, row-major data of `len` rows × width).
+    pub columns: Vec<(&'static str, usize, Vec<f64>)>,
+    /// Rows written.
+    pub len: usize,
+}
+
+impl Log {
+    fn new(spec: &[(&'static str, usize)], rows: usize) -> Self {
+        Log {
+            columns: spec
+                .iter()
+                .map(|(n, w)| (*n, *w, Vec::with_capacity(rows * w)))
+                .collect(),
+            len: 0,
+        }
+    }
+    #[inline]
+    fn put(&mut self, col: usize, x: &[f64]) {
+        self.columns[col].2.extend_from_slice(x);
+    }
+    /// The data of a column by name.
+    pub fn get(&self, name: &str) -> Option<(usize, &[f64])> {
+        self.columns
+            .iter()
+            .find(|c| c.0 == name)
+            .map(|c| (c.1, c.2.as_slice()))
+    }
+}
+
+/// Summary metrics of one closed-loop run (the unit of Monte Carlo output).
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub status: Status,
+    /// Steps simulated.
+    pub steps: usize,
+    /// max |z1_i| over t ≥ t_transient, per DOF.
+    pub max_abs_z1_after: Vec<f64>,
+    /// The region the metrics are measured against, per DOF.
+    pub region: Vec<f64>,
+    /// Fraction of steps with t ≥ t_transient and every |z1_i| ≤ region_i.
+    pub in_region_fraction: f64,
+    /// Finished and in the region at every step after t_transient.
+    pub in_region_after: bool,
+    /// Time (s) after which z1 stays in the region to the end (NaN if it ends outside).
+    pub time_to_enter: f64,
+    /// ∫ Σ |u_applied,i|^{3/2} dt (N^{3/2}·s): proportional to thruster electric energy for
+    /// propellers in the bollard regime.
+    pub energy_abs32: f64,
+    /// ∫ Σ u_applied,i² dt (N²·s).
+    pub energy_sq: f64,
+    /// max |u*| (the law's output before constraint handling), N.
+    pub max_abs_u_cmd: f64,
+    /// max |u| (after the controller's constraint handling), N.
+    pub max_abs_u: f64,
+    /// max |u_applied|, N.
+    pub max_abs_u_applied: f64,
+    /// Steps where u (after constraint handling) still violated the amplitude/rate window of
+    /// Eq. 22, i.e. the thrusters' own saturation had to act (by more than 1e-6 N).
+    pub u_limit_violations: usize,
+    /// Steps where u* was outside the window (the constraint handling acted).
+    pub constraint_active_steps: usize,
+}
+
+/// Everything a closed-loop run needs.
+pub struct ClosedLoop<const N: usize, const M: usize, V: Vehicle<N>> {
+    pub plant: V,
+    pub controller: Box<dyn Controller<N, M, V>>,
+    pub thrusters: ThrusterArray<N, M>,
+    pub faults: FaultSet<M>,
+    pub current: GaussMarkovCurrent,
+    pub trajectory: Trajectory,
+    pub dt: f64,
+    pub substeps: usize,
+    pub t_final: f64,
+    pub x0: PlantState<N>,
+    pub region: SVector<f64, N>,
+    pub t_transient: f64,
+    pub eta_noise_std: SVector<f64, N>,
+    pub noise_rng: ChaCha8Rng,
+    pub limits: DivergenceLimits,
+}
+
+/// Columns of the closed-loop log.
+pub fn closed_loop_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
+    vec![
+        ("t", 1),
+        ("eta", n),
+        ("nu", n),
+        ("eta_d", n),
+        ("eta_d_adj", n),
+        ("eta_R", n),
+        ("z1", n),
+        ("z2", n),
+        ("alpha", n),
+        ("u_cmd", m),
+        ("u", m),
+        ("u_applied", m),
+        ("tau", n),
+        ("rho_hat", 4 * n),
+        ("K", m),
+        ("current", 3),
+        ("phi", 1),
+    ]
+}
+
+fn first_bad<const N: usize>(x: &SVector<f64, N>, bound: f64) -> Option<(usize, f64)> {
+    x.iter()
+        .enumerate()
+        .find(|(_, v)| !(v.abs() <= bound))
+        .map(|(i, v)| (i, *v))
+}
+
+impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
+    /// Number of control intervals.
+    pub fn n_steps(&self) -> usize {
+        (self.t_final / self.dt).round() as usize
+    }
+
+    /// Run to t_final (or divergence / interruption). With `log`, every step is recorded.
+    /// `interrupt` is polled every 2000 steps; returning true stops the run.
+    pub fn run(&mut self, want_log: bool, interrupt: &dyn Fn() -> bool) -> (Summary, Option<Log>) {
+        let n_steps = self.n_steps();
+        let mut log = want_log.then(|| Log::new(&closed_loop_columns(N, M), n_steps));
+        let mut x = self.x0;
+        let mut u_prev = SVector::<f64, M>::zeros();
+        let mut out = ControlOutput::<N, M>::default();
+        let dt = self.dt;
+        let mut max_z1 = SVector::<f64, N>::zeros();
+        let (mut in_count, mut after_count) = (0usize, 0usize);
+        let mut last_outside = f64::NEG_INFINITY;
+        let (mut e32, mut e2) = (0.0, 0.0);
+        let (mut max_cmd, mut max_u, mut max_app) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut viol, mut active) = (0usize, 0usize);
+        let mut status = Status::Finished;
+        let mut steps = 0;
+        let noisy = self.eta_noise_std.iter().any(|s| *s > 0.0);
+        for k in 0..n_steps {
+            let t = k as f64 * dt;
+            if k % 2000 == 1999 && interrupt() {
+                status = Status::Interrupted { t };
+                break;
+            }
+            let eta_d: SVector<f64, N> = self.trajectory.eval(t);
+            let mut eta_meas = x.eta;
+            if noisy {
+                for i in 0..N {
+                    let n: f64 = StandardNormal.sample(&mut self.noise_rng);
+                    eta_meas[i] += self.eta_noise_std[i] * n;
+                }
+            }
+            if let Err(e) = self
+                .controller
+                .step(t, &eta_meas, &x.nu, &eta_d, &u_prev, &mut out)
+            {
+                status = diverged_from_error(t, &e, &x.eta);
+                break;
+            }
+            if let Some((i, v)) = first_bad(&out.u_star, self.limits.max_command) {
+                status = Status::Diverged {
+                    t,
+                    quantity: format!("u_cmd[{i}] (thrust command, N)"),
+                    value: v,
+                };
+                break;
+            }
+            if let Some((i, v)) = first_bad(&out.u, self.limits.max_command) {
+                status = Status::Diverged {
+                    t,
+                    quantity: format!("u[{i}] (thrust after constraint handling, N)"),
+                    value: v,
+                };
+                break;
+            }
+            let mut applied = self.thrusters.limits.saturate(&out.u, &u_prev, dt);
+            self.faults.apply_stuck(t, &mut applied);
+            let kdiag = self.faults.k(t);
+            let tau = self.thrusters.b * (applied - applied.component_mul(&kdiag));
+            let vc = self.current.sample(t, dt);
+            // metrics
+            let (lo, hi) = self.thrusters.limits.window(&u_prev, dt);
+            if (0..M).any(|i| out.u[i] < lo[i] - 1e-6 || out.u[i] > hi[i] + 1e-6) {
+                viol += 1;
+            }
+            if (0..M).any(|i| out.u_star[i] < lo[i] - 1e-9 || out.u_star[i] > hi[i] + 1e-9) {
+                active += 1;
+            }
+            max_cmd = max_cmd.max(out.u_star.abs().max());
+            max_u = max_u.max(out.u.abs().max());
+            max_app = max_app.max(applied.abs().max());
+            e32 += applied.iter().map(|a| a.abs().powf(1.5)).sum::<f64>() * dt;
+            e2 += applied.norm_squared() * dt;
+            let z1 = out.z1;
+            let inside = (0..N).all(|i| z1[i].abs() <= self.region[i]);
+            if !inside {
+                last_outside = t;
+            }
+            if t >= self.t_transient - 1e-9 {
+                after_count += 1;
+                if inside {
+                    in_count += 1;
+                }
+                max_z1 = max_z1.zip_map(&z1, |m, z| m.max(z.abs()));
+            }
+            if let Some(log) = log.as_mut() {
+                log.put(0, &[t]);
+                log.put(1, x.eta.as_slice());
+                log.put(2, x.nu.as_slice());
+                log.put(3, eta_d.as_slice());
+                log.put(4, out.eta_d_adj.as_slice());
+                log.put(5, out.eta_r.as_slice());
+                log.put(6, out.z1.as_slice());
+                log.put(7, out.z2.as_slice());
+                log.put(8, out.alpha.as_slice());
+                log.put(9, out.u_star.as_slice());
+                log.put(10, out.u.as_slice());
+                log.put(11, applied.as_slice());
+                log.put(12, tau.as_slice());
+                for r in &out.rho_hat {
+                    log.put(13, r.as_slice());
+                }
+                log.put(14, kdiag.as_slice());
+                log.put(15, vc.as_slice());
+                log.put(16, &[out.phi]);
+                log.len += 1;
+            }
+            steps = k + 1;
+            match plant::step(&self.plant, &x, &tau, &vc, dt, self.substeps) {
+                Ok(nx) => x = nx,
+                Err(e) => {
+                    status = diverged_from_error(t + dt, &e, &x.eta);
+                    break;
+                }
+            }
+            u_prev = applied;
+            if let Some(s) = self.check_state(&x, t + dt) {
+                status = s;
+                break;
+            }
+        }
+        let finished = status == Status::Finished;
+        let t_end = n_steps as f64 * dt;
+        let summary = Summary {
+            steps,
+            max_abs_z1_after: max_z1.iter().cloned().collect(),
+            region: self.region.iter().cloned().collect(),
+            in_region_fraction: if after_count > 0 {
+                in_count as f64 / after_count as f64
+            } else {
+                f64::NAN
+            },
+            in_region_after: finished && after_count > 0 && in_count == after_count,
+            time_to_enter: if !finished || last_outside >= t_end - dt * 0.5 {
+                f64::NAN
+            } else if last_outside == f64::NEG_INFINITY {
+                0.0
+            } else {
+                last_outside + dt
+            },
+            energy_abs32: e32,
+            energy_sq: e2,
+            max_abs_u_cmd: max_cmd,
+            max_abs_u: max_u,
+            max_abs_u_applied: max_app,
+            u_limit_violations: viol,
+            constraint_active_steps: active,
+            status,
+        };
+        (summary, log)
+    }
+
+    /// Feed the controller recorded measurements (t_k, η_k, ν_k, previous applied u_{k−1}) from
+    /// its initial state and log what it outputs: for cross-checks against a reference
+    /// implementation and for replaying experiments. Slices are row-major.
+    pub fn replay_controller(
+        &mut self,
+        t: &[f64],
+        eta: &[f64],
+        nu: &[f64],
+        u_prev: &[f64],
+    ) -> Result<Log> {
+        let n = t.len();
+        if eta.len() != n * N || nu.len() != n * N || u_prev.len() != n * M {
+            return Err(AuvError::invalid(
+                "replay inputs",
+                format!(
+                    "{} times, {} eta, {} nu, {} u_prev values",
+                    n,
+                    eta.len(),
+                    nu.len(),
+                    u_prev.len()
+                ),
+                format!("rows of {N} (eta, nu) and {M} (u_prev) values, one per time"),
+            ));
+        }
+        let mut log = Log::new(&closed_loop_columns(N, M), n);
+        let mut out = ControlOutput::<N, M>::default();
+        for k in 0..n {
+            let e = SVector::<f64, N>::from_column_slice(&eta[k * N..(k + 1) * N]);
+            let v = SVector::<f64, N>::from_column_slice(&nu[k * N..(k + 1) * N]);
+            let up = SVector::<f64, M>::from_column_slice(&u_prev[k * M..(k + 1) * M]);
+            let eta_d: SVector<f64, N> = self.trajectory.eval(t[k]);
+            self.controller.step(t[k], &e, &v, &eta_d, &up, &mut out)?;
+            let cols: [&[f64]; 13] = [
+                &[t[k]],
+                e.as_slice(),
+                v.as_slice(),
+                eta_d.as_slice(),
+                out.eta_d_adj.as_slice(),
+                out.eta_r.as_slice(),
+                out.z1.as_slice(),
+                out.z2.as_slice(),
+                out.alpha.as_slice(),
+                out.u_star.as_slice(),
+                out.u.as_slice(),
+                up.as_slice(),
+                &[0.0; N],
+            ];
+            for (i, c) in cols.iter().enumerate() {
+                log.put(i, c);
+            }
+            for r in &out.rho_hat {
+                log.put(13, r.as_slice());
+            }
+            log.put(14, &[0.0; M]);
+            log.put(15, &[0.0; 3]);
+            log.put(16, &[out.phi]);
+            log.len += 1;
+        }
+        Ok(log)
+    }
+
+    fn check_state(&self, x: &PlantState<N>, t: f64) -> Option<Status> {
+        let l = &self.limits;
+        for i in 0..N {
+            let (e, v) = (x.eta[i], x.nu[i]);
+            if !e.is_finite() {
+                return Some(Status::Diverged {
+                    t,
+                    quantity: format!("eta[{i}]"),
+                    value: e,
+                });
+            }
+            if !(v.abs() <= l.max_velocity) {
+                return Some(Status::Diverged {
+                    t,
+                    quantity: format!("nu[{i}] (body velocity)"),
+                    value: v,
+                });
+            }
+        }
+        if N == 6 {
+            for i in 0..3 {
+                if x.eta[i].abs() > l.max_position {
+                    return Some(Status::Diverged {
+                        t,
+                        quantity: format!("eta[{i}] (position, m)"),
+                        value: x.eta[i],
+                    });
+                }
+            }
+            if x.eta[4].abs() > l.max_pitch {
+                return Some(Status::Diverged {
+                    t,
+                    quantity: "eta[4] (pitch theta near the Euler singularity at ±90°)".into(),
+                    value: x.eta[4],
+                });
+            }
+        }
+        None
+    }
+}
+
+fn diverged_from_error<const N: usize>(t: f64, e: &AuvError, eta: &SVector<f64, N>) -> Status {
+    match e {
+        AuvError::Singular { theta, .. } => Status::Diverged {
+            t,
+            quantity: "eta[4] (pitch at the Euler singularity)".into(),
+            value: *theta,
+        },
+        other => Status::Diverged {
+            t,
+            quantity: format!("model evaluation failed ({other})"),
+            value: eta.norm(),
+        },
+    }
+}
+
+/// Columns of the open-loop log.
+pub fn open_loop_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
+    vec![
+        ("t", 1),
+        ("eta", n),
+        ("nu", n),
+        ("tau", n),
+        ("u_cmd", m),
+        ("u_applied", m),
+        ("K", m),
+        ("current", 3),
+    ]
+}
+
+/// The open-loop plant under `u_cmd` (rows of M commands, one per interval `dt`), with thruster
+/// saturation and faults, and the current. Returns the log (state at the start of each
+/// interval), the final state and the status.
+#[allow(clippy::too_many_arguments)]
+pub fn open_loop<const N: usize, const M: usize, V: Vehicle<N>>(
+    vehicle: &V,
+    thrusters: &ThrusterArray<N, M>,
+    faults: &FaultSet<M>,
+    current: &mut GaussMarkovCurrent,
+    x0: PlantState<N>,
+    u_cmd: &[f64],
+    dt: f64,
+    substeps: usize,
+) -> Result<(Log, PlantState<N>, Status)> {
+    if u_cmd.len() % M != 0 {
+        return Err(AuvError::invalid(
+            "u_cmd",
+            format!("{} values", u_cmd.len()),
+            format!("rows of {M} thrust commands"),
+        ));
+    }
+    let n_steps = u_cmd.len() / M;
+    let mut log = Log::new(&open_loop_columns(N, M), n_steps);
+    let mut x = x0;
+    let mut prev = SVector::<f64, M>::zeros();
+    let mut status = Status::Finished;
+    for k in 0..n_steps {
+        let t = k as f64 * dt;
+        let cmd = SVector::<f64, M>::from_column_slice(&u_cmd[k * M..(k + 1) * M]);
+        let mut applied = thrusters.limits.saturate(&cmd, &prev, dt);
+        faults.apply_stuck(t, &mut applied);
+        let kd = faults.k(t);
+        let tau = thrusters.b * (applied - applied.component_mul(&kd));
+        let vc: Vector3<f64> = current.sample(t, dt);
+        log.put(0, &[t]);
+        log.put(1, x.eta.as_slice());
+        log.put(2, x.nu.as_slice());
+        log.put(3, tau.as_slice());
+        log.put(4, cmd.as_slice());
+        log.put(5, applied.as_slice());
+        log.put(6, kd.as_slice());
+        log.put(7, vc.as_slice());
+        log.len += 1;
+        match plant::step(vehicle, &x, &tau, &vc, dt, substeps) {
+            Ok(nx) => x = nx,
+            Err(e) => {
+                status = diverged_from_error(t + dt, &e, &x.eta);
+                break;
+            }
+        }
+        prev = applied;
+        if let Some((i, v)) = first_bad(&x.eta, 1e12).or_else(|| first_bad(&x.nu, 1e6)) {
+            status = Status::Diverged {
+                t: t + dt,
+                quantity: format!("state[{i}]"),
+                value: v,
+            };
+            break;
+        }
+    }
+    Ok((log, x, status))
+}
+
+/// A fresh measurement-noise stream for `seed` (independent of the current's stream).
+pub fn noise_rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed ^ 0x9E37_79B9_7F4A_7C15)
+}

@@ -1,0 +1,282 @@
+//! Desired trajectories η_d(t): the paper's ellipse and figure eight (§5.1), the yaw references
+//! of Eq. 29 and Eq. 30 (§5.2), a constant set-point, and a user's sampled trajectory (linear
+//! interpolation, held constant outside its time span). Positions in m (NED), angles in rad.
+
+use crate::error::{check_finite, AuvError, Result};
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+fn d6() -> f64 {
+    6.0
+}
+fn d3() -> f64 {
+    3.0
+}
+fn d4() -> f64 {
+    4.0
+}
+fn d2() -> f64 {
+    2.0
+}
+fn d015() -> f64 {
+    0.15
+}
+fn d01() -> f64 {
+    0.1
+}
+fn dzr() -> f64 {
+    -0.2
+}
+fn d075pi() -> f64 {
+    0.75 * PI
+}
+fn d045pi() -> f64 {
+    0.45 * PI
+}
+fn d03pi() -> f64 {
+    0.3 * PI
+}
+fn d50() -> f64 {
+    50.0
+}
+
+/// A desired trajectory (the input η_d of the reference model, Eq. 9).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Trajectory {
+    /// x_d = a(1 − cos ωt), y_d = b sin ωt, z_d = z_ratio · x_d, angles 0 (§5.1.1: 6, 3, 0.15, −0.2).
+    Ellipse {
+        #[serde(default = "d6")]
+        a: f64,
+        #[serde(default = "d3")]
+        b: f64,
+        #[serde(default = "d015")]
+        omega: f64,
+        #[serde(default = "dzr")]
+        z_ratio: f64,
+    },
+    /// x_d = a(1 − cos ωt), y_d = b sin 2ωt, z_d = z_ratio · x_d (§5.1.2: 4, 2, 0.1, −0.2).
+    Eight {
+        #[serde(default = "d4")]
+        a: f64,
+        #[serde(default = "d2")]
+        b: f64,
+        #[serde(default = "d01")]
+        omega: f64,
+        #[serde(default = "dzr")]
+        z_ratio: f64,
+    },
+    /// Eq. 29: ψ_d = amplitude (1 − exp(−rate t)) (0.75π, 0.1).
+    YawExp {
+        #[serde(default = "d075pi")]
+        amplitude: f64,
+        #[serde(default = "d01")]
+        rate: f64,
+    },
+    /// Eq. 30: ψ_d = a1 (1 − e^{−rate t}) up to t_switch, then a1 + a2 (1 − e^{−rate (t − t_switch)}).
+    YawTwoStep {
+        #[serde(default = "d045pi")]
+        a1: f64,
+        #[serde(default = "d03pi")]
+        a2: f64,
+        #[serde(default = "d50")]
+        t_switch: f64,
+        #[serde(default = "d01")]
+        rate: f64,
+    },
+    /// A constant set-point.
+    Constant { value: Vec<f64> },
+    /// Samples `values[i]` (one row of DOF values) at strictly increasing times `t[i]` (s).
+    Sampled { t: Vec<f64>, values: Vec<Vec<f64>> },
+}
+
+impl Trajectory {
+    /// Number of DOF it describes.
+    pub fn dof(&self) -> usize {
+        match self {
+            Trajectory::Ellipse { .. } | Trajectory::Eight { .. } => 6,
+            Trajectory::YawExp { .. } | Trajectory::YawTwoStep { .. } => 1,
+            Trajectory::Constant { value } => value.len(),
+            Trajectory::Sampled { values, .. } => values.first().map_or(0, |r| r.len()),
+        }
+    }
+
+    /// Validate the parameters and that η_d is finite at every control instant of [0, t_final].
+    pub fn validate(&self, n_dof: usize, t_final: f64, dt: f64) -> Result<()> {
+        if self.dof() != n_dof {
+            return Err(AuvError::invalid(
+                "trajectory",
+                format!("a {}-DOF trajectory", self.dof()),
+                format!("a {n_dof}-DOF trajectory for this vehicle"),
+            ));
+        }
+        if let Trajectory::Sampled { t, values } = self {
+            if t.len() != values.len() || t.is_empty() {
+                return Err(AuvError::invalid(
+                    "trajectory.t",
+                    format!("{} times for {} rows", t.len(), values.len()),
+                    "as many times as rows of values, at least one",
+                ));
+            }
+            for (i, w) in t.windows(2).enumerate() {
+                if !(w[1] > w[0]) {
+                    return Err(AuvError::invalid(
+                        format!("trajectory.t[{}]", i + 1),
+                        w[1],
+                        "strictly increasing times",
+                    ));
+                }
+            }
+            for (i, row) in values.iter().enumerate() {
+                if row.len() != n_dof {
+                    return Err(AuvError::invalid(
+                        format!("trajectory.values[{i}]"),
+                        format!("{} values", row.len()),
+                        format!("{n_dof} values"),
+                    ));
+                }
+            }
+        }
+        let steps = (t_final / dt).round() as usize;
+        let mut out = vec![0.0; n_dof];
+        for k in 0..=steps {
+            let t = k as f64 * dt;
+            self.eval_into(t, &mut out);
+            for (i, x) in out.iter().enumerate() {
+                check_finite(&format!("trajectory(t={t:.3})[{i}]"), *x)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// η_d(t) into `out` (length = dof()).
+    pub fn eval_into(&self, t: f64, out: &mut [f64]) {
+        match self {
+            Trajectory::Ellipse {
+                a,
+                b,
+                omega,
+                z_ratio,
+            } => {
+                let x = a * (1.0 - (omega * t).cos());
+                out[..6].copy_from_slice(&[x, b * (omega * t).sin(), z_ratio * x, 0.0, 0.0, 0.0]);
+            }
+            Trajectory::Eight {
+                a,
+                b,
+                omega,
+                z_ratio,
+            } => {
+                let x = a * (1.0 - (omega * t).cos());
+                out[..6].copy_from_slice(&[
+                    x,
+                    b * (2.0 * omega * t).sin(),
+                    z_ratio * x,
+                    0.0,
+                    0.0,
+                    0.0,
+                ]);
+            }
+            Trajectory::YawExp { amplitude, rate } => {
+                out[0] = amplitude * (1.0 - (-rate * t).exp())
+            }
+            Trajectory::YawTwoStep {
+                a1,
+                a2,
+                t_switch,
+                rate,
+            } => {
+                out[0] = if t <= *t_switch {
+                    a1 * (1.0 - (-rate * t).exp())
+                } else {
+                    a1 + a2 * (1.0 - (-rate * (t - t_switch)).exp())
+                }
+            }
+            Trajectory::Constant { value } => out.copy_from_slice(value),
+            Trajectory::Sampled { t: ts, values } => {
+                let n = ts.len();
+                if t <= ts[0] {
+                    out.copy_from_slice(&values[0]);
+                } else if t >= ts[n - 1] {
+                    out.copy_from_slice(&values[n - 1]);
+                } else {
+                    let j = ts.partition_point(|&x| x <= t); // ts[j-1] <= t < ts[j]
+                    let (t0, t1) = (ts[j - 1], ts[j]);
+                    let w = (t - t0) / (t1 - t0);
+                    for (i, o) in out.iter_mut().enumerate() {
+                        *o = values[j - 1][i] * (1.0 - w) + values[j][i] * w;
+                    }
+                }
+            }
+        }
+    }
+
+    /// η_d(t) as a fixed-size vector.
+    #[inline]
+    pub fn eval<const N: usize>(&self, t: f64) -> SVector<f64, N> {
+        let mut v = SVector::<f64, N>::zeros();
+        self.eval_into(t, v.as_mut_slice());
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_trajectories() {
+        let e = Trajectory::Ellipse {
+            a: 6.0,
+            b: 3.0,
+            omega: 0.15,
+            z_ratio: -0.2,
+        };
+        let v: SVector<f64, 6> = e.eval(10.0);
+        assert!((v[0] - 6.0 * (1.0 - 1.5f64.cos())).abs() < 1e-12);
+        assert!((v[2] + 0.2 * v[0]).abs() < 1e-12);
+        let y: Trajectory = serde_json::from_str(r#"{"kind": "yaw_two_step"}"#).unwrap();
+        let a: SVector<f64, 1> = y.eval(50.0);
+        let b: SVector<f64, 1> = y.eval(50.0 + 1e-9);
+        // Eq. 30 as printed steps by 0.45π e^{-5} ≈ 0.0095 rad at t_switch
+        assert!((b[0] - a[0] - 0.45 * PI * (-5.0f64).exp()).abs() < 1e-8);
+        assert!((a[0] - 0.45 * PI * (1.0 - (-5.0f64).exp())).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sampled_interpolates_and_validates() {
+        let s = Trajectory::Sampled {
+            t: vec![0.0, 1.0, 3.0],
+            values: vec![vec![0.0], vec![1.0], vec![-1.0]],
+        };
+        let v: SVector<f64, 1> = s.eval(2.0);
+        assert!((v[0] - 0.0).abs() < 1e-12);
+        let v: SVector<f64, 1> = s.eval(0.5);
+        assert!((v[0] - 0.5).abs() < 1e-12);
+        let v: SVector<f64, 1> = s.eval(9.0);
+        assert_eq!(v[0], -1.0);
+        assert!(s.validate(1, 5.0, 0.01).is_ok());
+        let bad = Trajectory::Sampled {
+            t: vec![0.0, 0.0],
+            values: vec![vec![0.0], vec![1.0]],
+        };
+        assert!(bad
+            .validate(1, 1.0, 0.1)
+            .unwrap_err()
+            .to_string()
+            .contains("trajectory.t[1]"));
+        let nan = Trajectory::Constant {
+            value: vec![f64::NAN],
+        };
+        assert!(nan.validate(1, 1.0, 0.1).is_err());
+        assert!(Trajectory::Ellipse {
+            a: 6.0,
+            b: 3.0,
+            omega: 0.15,
+            z_ratio: -0.2
+        }
+        .validate(1, 1.0, 0.1)
+        .is_err());
+    }
+}

@@ -1,0 +1,521 @@
+//! Vehicle models: the 6-DOF Fossen model of Eq. 1 (M_RB, M_A, C_RB, C_A, D, g) and the 1-DOF
+//! yaw model of Eq. 28 (Beaver 2). Both implement [`Vehicle`], the interface the plant
+//! integrator and the model-based controllers use. Body-frame quantities, SI units.
+
+use crate::error::{check_finite, check_non_negative, check_positive, AuvError, Result};
+use crate::kinematics::{self, skew, Rzyx};
+use nalgebra::{Cholesky, Matrix1, Matrix3, Matrix6, SMatrix, SVector, Vector1, Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+
+/// What a vehicle model provides to the plant and to model-based controllers, for N DOF.
+pub trait Vehicle<const N: usize>: Clone + Send + Sync {
+    /// M = M_RB + M_A (kg, kg·m²), symmetric positive definite.
+    fn mass(&self) -> &SMatrix<f64, N, N>;
+    /// M⁻¹, computed once at construction.
+    fn mass_inv(&self) -> &SMatrix<f64, N, N>;
+    /// C_RB(ν)ν + C_A(ν_r)ν_r + D(ν_r)ν_r + g(η) (body frame, N and N·m), the left side of
+    /// Eq. 1 without M ν̇.
+    fn forces(
+        &self,
+        eta: &SVector<f64, N>,
+        nu: &SVector<f64, N>,
+        nu_r: &SVector<f64, N>,
+    ) -> SVector<f64, N>;
+    /// J(η) of Eq. 1; an error at the Euler-angle singularity.
+    #[allow(non_snake_case)]
+    fn J(&self, eta: &SVector<f64, N>) -> Result<SMatrix<f64, N, N>>;
+    /// J(η)⁻¹ (defined everywhere).
+    #[allow(non_snake_case)]
+    fn J_inv(&self, eta: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    /// J̇(η, ν).
+    #[allow(non_snake_case)]
+    fn J_dot(&self, eta: &SVector<f64, N>, nu: &SVector<f64, N>) -> Result<SMatrix<f64, N, N>>;
+    /// Body-frame current velocity ν_c from an earth-frame (NED) linear current `vc_earth` (m/s).
+    fn current_body(&self, eta: &SVector<f64, N>, vc_earth: &Vector3<f64>) -> SVector<f64, N>;
+    /// A copy whose every inertial, damping and restoring parameter is multiplied by `factor`
+    /// (the controller's nominal model, SPEC §4).
+    fn scaled(&self, factor: f64) -> Result<Self>;
+    /// ν̇ = M⁻¹ (τ − C_RB(ν)ν − C_A(ν_r)ν_r − D(ν_r)ν_r − g(η)), ν_r = ν − ν_c (Eq. 1).
+    fn nu_dot(
+        &self,
+        eta: &SVector<f64, N>,
+        nu: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+        nu_c: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let nu_r = nu - nu_c;
+        self.mass_inv() * (tau - self.forces(eta, nu, &nu_r))
+    }
+    /// ½ νᵀ M ν (J), the kinetic energy including added mass.
+    fn kinetic_energy(&self, nu: &SVector<f64, N>) -> f64 {
+        0.5 * nu.dot(&(self.mass() * nu))
+    }
+}
+
+/// Parameters of a 6-DOF vehicle in Fossen's form, body frame about the origin CO.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Fossen6Params {
+    /// Mass m (kg).
+    pub mass: f64,
+    /// Centre of gravity r_g relative to CO (m, body frame).
+    pub r_g: [f64; 3],
+    /// Centre of buoyancy r_b relative to CO (m, body frame).
+    pub r_b: [f64; 3],
+    /// Inertia I_o about CO (kg·m²), row-major 3×3.
+    pub inertia: [[f64; 3]; 3],
+    /// Added-mass matrix M_A (kg, kg·m, kg·m²), row-major 6×6.
+    pub added_mass: [[f64; 6]; 6],
+    /// Linear damping diagonal D_lin (N·s/m, N·m·s/rad).
+    pub d_lin: [f64; 6],
+    /// Quadratic damping diagonal D_quad, D(ν_r) = diag(D_lin + D_quad |ν_r|).
+    pub d_quad: [f64; 6],
+    /// Weight W = m g (N).
+    pub weight: f64,
+    /// Buoyancy B (N).
+    pub buoyancy: f64,
+}
+
+impl Fossen6Params {
+    /// The ODIN-like sphere of SPEC §3 (ODIN's published size and mass; Podder and Sarkar's
+    /// table is not available): m = 125 kg, r = 0.31 m, ρ = 1025 kg/m³, B = W + 10 N.
+    pub fn odin() -> Self {
+        let (m, r, rho) = (125.0_f64, 0.31_f64, 1025.0_f64);
+        let pi = std::f64::consts::PI;
+        let a = 0.5 * rho * (4.0 / 3.0) * pi * r.powi(3);
+        let c = 0.5 * rho * 0.5 * pi * r * r;
+        let w = m * 9.81;
+        let mut ma = [[0.0; 6]; 6];
+        for (i, v) in [a, a, a, 0.5, 0.5, 0.5].into_iter().enumerate() {
+            ma[i][i] = v;
+        }
+        Fossen6Params {
+            mass: m,
+            r_g: [0.0, 0.0, 0.05],
+            r_b: [0.0; 3],
+            inertia: [[5.0, 0.0, 0.0], [0.0, 5.0, 0.0], [0.0, 0.0, 5.0]],
+            added_mass: ma,
+            d_lin: [20.0, 20.0, 20.0, 5.0, 5.0, 5.0],
+            d_quad: [c, c, c, 10.0, 10.0, 10.0],
+            weight: w,
+            buoyancy: w + 10.0,
+        }
+    }
+}
+
+/// M_RB of Fossen (2011), Eq. 3.44: [[m I, −m S(r_g)], [m S(r_g), I_o]].
+pub fn m_rb(mass: f64, r_g: &Vector3<f64>, inertia: &Matrix3<f64>) -> Matrix6<f64> {
+    let mut m = Matrix6::zeros();
+    let s = skew(r_g) * mass;
+    m.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Matrix3::identity() * mass));
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-s));
+    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&s);
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(inertia);
+    m
+}
+
+/// Coriolis–centripetal matrix from a symmetric inertia matrix (Fossen 2011, Thm 3.2):
+/// C(ν) = [[0, −S(M11ν1 + M12ν2)], [−S(M11ν1 + M12ν2), −S(M21ν1 + M22ν2)]]. Skew-symmetric.
+pub fn m2c(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Matrix6<f64> {
+    let (a, b) = m2c_ab(m, nu);
+    let sa = skew(&a);
+    let mut c = Matrix6::zeros();
+    c.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sa));
+    c.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-sa));
+    c.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-skew(&b)));
+    c
+}
+
+#[inline]
+fn m2c_ab(m: &Matrix6<f64>, nu: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let mv = m * nu;
+    (
+        Vector3::new(mv[0], mv[1], mv[2]),
+        Vector3::new(mv[3], mv[4], mv[5]),
+    )
+}
+
+/// C(ν) ν from [`m2c`] without forming the matrix: [−a × ν2, −a × ν1 − b × ν2].
+#[inline]
+pub fn m2c_times(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
+    let (a, b) = m2c_ab(m, nu);
+    let nu1 = Vector3::new(nu[0], nu[1], nu[2]);
+    let nu2 = Vector3::new(nu[3], nu[4], nu[5]);
+    let top = -a.cross(&nu2);
+    let bot = -a.cross(&nu1) - b.cross(&nu2);
+    Vector6::new(top[0], top[1], top[2], bot[0], bot[1], bot[2])
+}
+
+/// Restoring forces and moments g(η) (Fossen 2011, Eq. 4.6), W weight, B buoyancy.
+pub fn gvect(
+    w: f64,
+    b: f64,
+    r_g: &Vector3<f64>,
+    r_b: &Vector3<f64>,
+    eta: &Vector6<f64>,
+) -> Vector6<f64> {
+    let (sphi, cphi) = eta[3].sin_cos();
+    let (sth, cth) = eta[4].sin_cos();
+    let (xg, yg, zg) = (r_g[0], r_g[1], r_g[2]);
+    let (xb, yb, zb) = (r_b[0], r_b[1], r_b[2]);
+    Vector6::new(
+        (w - b) * sth,
+        -(w - b) * cth * sphi,
+        -(w - b) * cth * cphi,
+        -(yg * w - yb * b) * cth * cphi + (zg * w - zb * b) * cth * sphi,
+        (zg * w - zb * b) * sth + (xg * w - xb * b) * cth * cphi,
+        -(xg * w - xb * b) * cth * sphi - (yg * w - yb * b) * sth,
+    )
+}
+
+/// Check a square matrix for finiteness, symmetry and positive definiteness.
+pub fn check_spd<const N: usize>(name: &str, m: &SMatrix<f64, N, N>) -> Result<()> {
+    for (i, x) in m.iter().enumerate() {
+        check_finite(&format!("{name}[{}][{}]", i % N, i / N), *x)?;
+    }
+    let asym = (m - m.transpose()).abs().max();
+    if asym > 1e-9 * (1.0 + m.abs().max()) {
+        return Err(AuvError::invalid(
+            name,
+            format!("a matrix with asymmetry {asym:e}"),
+            "a symmetric matrix",
+        ));
+    }
+    if Cholesky::new(*m).is_none() {
+        return Err(AuvError::invalid(
+            name,
+            "a matrix that is not positive definite",
+            "a symmetric positive definite matrix",
+        ));
+    }
+    Ok(())
+}
+
+/// The 6-DOF Fossen model of Eq. 1 with constants (M, M⁻¹) computed once.
+#[derive(Clone, Debug)]
+pub struct Fossen6 {
+    /// The parameters it was built from.
+    pub params: Fossen6Params,
+    m_rb: Matrix6<f64>,
+    m_a: Matrix6<f64>,
+    m: Matrix6<f64>,
+    m_inv: Matrix6<f64>,
+    d_lin: Vector6<f64>,
+    d_quad: Vector6<f64>,
+    r_g: Vector3<f64>,
+    r_b: Vector3<f64>,
+}
+
+impl Fossen6 {
+    /// Validate the parameters (finite, m > 0, damping ≥ 0, M_RB, M_A symmetric, M positive
+    /// definite) and precompute M and M⁻¹.
+    pub fn new(params: Fossen6Params) -> Result<Self> {
+        let p = &params;
+        check_positive("vehicle.mass", p.mass)?;
+        check_non_negative("vehicle.weight", p.weight)?;
+        check_non_negative("vehicle.buoyancy", p.buoyancy)?;
+        for i in 0..3 {
+            check_finite(&format!("vehicle.r_g[{i}]"), p.r_g[i])?;
+            check_finite(&format!("vehicle.r_b[{i}]"), p.r_b[i])?;
+        }
+        for i in 0..6 {
+            check_non_negative(&format!("vehicle.d_lin[{i}]"), p.d_lin[i])?;
+            check_non_negative(&format!("vehicle.d_quad[{i}]"), p.d_quad[i])?;
+        }
+        let inertia = Matrix3::from_fn(|i, j| p.inertia[i][j]);
+        check_spd("vehicle.inertia", &inertia)?;
+        let m_a = Matrix6::from_fn(|i, j| p.added_mass[i][j]);
+        for (i, x) in m_a.iter().enumerate() {
+            check_finite(&format!("vehicle.added_mass[{}][{}]", i % 6, i / 6), *x)?;
+        }
+        if (m_a - m_a.transpose()).abs().max() > 1e-9 * (1.0 + m_a.abs().max()) {
+            return Err(AuvError::invalid(
+                "vehicle.added_mass",
+                "an asymmetric matrix",
+                "a symmetric matrix",
+            ));
+        }
+        let r_g = Vector3::from(p.r_g);
+        let r_b = Vector3::from(p.r_b);
+        let m_rb = m_rb(p.mass, &r_g, &inertia);
+        let m = m_rb + m_a;
+        check_spd("vehicle.mass_matrix (M_RB + M_A)", &m)?;
+        let m_inv = Cholesky::new(m)
+            .expect("checked positive definite")
+            .inverse();
+        Ok(Fossen6 {
+            m_rb,
+            m_a,
+            m,
+            m_inv,
+            d_lin: Vector6::from(p.d_lin),
+            d_quad: Vector6::from(p.d_quad),
+            r_g,
+            r_b,
+            params,
+        })
+    }
+
+    /// The ODIN-like preset ([`Fossen6Params::odin`]).
+    pub fn odin() -> Self {
+        Fossen6::new(Fossen6Params::odin()).expect("the ODIN preset is valid")
+    }
+
+    /// M_RB (Fossen 2011, Eq. 3.44).
+    pub fn m_rb(&self) -> &Matrix6<f64> {
+        &self.m_rb
+    }
+
+    /// M_A.
+    pub fn m_a(&self) -> &Matrix6<f64> {
+        &self.m_a
+    }
+
+    /// C_RB(ν) = m2c(M_RB, ν).
+    pub fn c_rb(&self, nu: &Vector6<f64>) -> Matrix6<f64> {
+        m2c(&self.m_rb, nu)
+    }
+
+    /// C_A(ν_r) = m2c(M_A, ν_r).
+    pub fn c_a(&self, nu_r: &Vector6<f64>) -> Matrix6<f64> {
+        m2c(&self.m_a, nu_r)
+    }
+
+    /// D(ν_r) = diag(D_lin + D_quad |ν_r|).
+    pub fn d(&self, nu_r: &Vector6<f64>) -> Matrix6<f64> {
+        Matrix6::from_diagonal(&(self.d_lin + self.d_quad.component_mul(&nu_r.abs())))
+    }
+
+    /// g(η) (Fossen 2011, Eq. 4.6).
+    pub fn gvect(&self, eta: &Vector6<f64>) -> Vector6<f64> {
+        gvect(
+            self.params.weight,
+            self.params.buoyancy,
+            &self.r_g,
+            &self.r_b,
+            eta,
+        )
+    }
+}
+
+impl Vehicle<6> for Fossen6 {
+    fn mass(&self) -> &Matrix6<f64> {
+        &self.m
+    }
+    fn mass_inv(&self) -> &Matrix6<f64> {
+        &self.m_inv
+    }
+    #[inline]
+    fn forces(&self, eta: &Vector6<f64>, nu: &Vector6<f64>, nu_r: &Vector6<f64>) -> Vector6<f64> {
+        let damping = (self.d_lin + self.d_quad.component_mul(&nu_r.abs())).component_mul(nu_r);
+        m2c_times(&self.m_rb, nu) + m2c_times(&self.m_a, nu_r) + damping + self.gvect(eta)
+    }
+    fn J(&self, eta: &Vector6<f64>) -> Result<Matrix6<f64>> {
+        kinematics::J(eta)
+    }
+    fn J_inv(&self, eta: &Vector6<f64>) -> Matrix6<f64> {
+        kinematics::J_inv(eta)
+    }
+    fn J_dot(&self, eta: &Vector6<f64>, nu: &Vector6<f64>) -> Result<Matrix6<f64>> {
+        kinematics::J_dot(eta, nu)
+    }
+    fn current_body(&self, eta: &Vector6<f64>, vc_earth: &Vector3<f64>) -> Vector6<f64> {
+        let v = Rzyx(eta[3], eta[4], eta[5]).transpose() * vc_earth;
+        Vector6::new(v[0], v[1], v[2], 0.0, 0.0, 0.0)
+    }
+    fn scaled(&self, factor: f64) -> Result<Self> {
+        check_positive("uncertainty (nominal/true factor)", factor)?;
+        let mut p = self.params.clone();
+        p.mass *= factor;
+        p.weight *= factor;
+        p.buoyancy *= factor;
+        p.inertia.iter_mut().flatten().for_each(|x| *x *= factor);
+        p.added_mass.iter_mut().flatten().for_each(|x| *x *= factor);
+        p.d_lin.iter_mut().for_each(|x| *x *= factor);
+        p.d_quad.iter_mut().for_each(|x| *x *= factor);
+        Fossen6::new(p)
+    }
+}
+
+/// Parameters of the 1-DOF yaw model of Eq. 28: M_ψ ṙ + D_ψ1 r + D_ψ2 r|r| + g_ψ = T_r.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Yaw1Params {
+    /// M_ψ (kg·m²).
+    pub inertia: f64,
+    /// D_ψ1 (N·m·s/rad).
+    pub d_lin: f64,
+    /// D_ψ2 (N·m·s²/rad²).
+    pub d_quad: f64,
+    /// g_ψ (N·m), a constant restoring/bias moment.
+    pub restoring: f64,
+}
+
+impl Yaw1Params {
+    /// Beaver 2 (§5.2, Zhang et al. 2015): 22.0753, 4.4458, 15.4308, 0.5828.
+    pub fn beaver2() -> Self {
+        Yaw1Params {
+            inertia: 22.0753,
+            d_lin: 4.4458,
+            d_quad: 15.4308,
+            restoring: 0.5828,
+        }
+    }
+}
+
+/// The yaw model of Eq. 28 as a 1-DOF [`Vehicle`]: η = [ψ], ν = [r], J = 1.
+#[derive(Clone, Debug)]
+pub struct Yaw1 {
+    /// The parameters it was built from.
+    pub params: Yaw1Params,
+    m: Matrix1<f64>,
+    m_inv: Matrix1<f64>,
+}
+
+impl Yaw1 {
+    /// Validate (M_ψ > 0, damping ≥ 0, finite g_ψ).
+    pub fn new(params: Yaw1Params) -> Result<Self> {
+        check_positive("vehicle.inertia", params.inertia)?;
+        check_non_negative("vehicle.d_lin", params.d_lin)?;
+        check_non_negative("vehicle.d_quad", params.d_quad)?;
+        check_finite("vehicle.restoring", params.restoring)?;
+        Ok(Yaw1 {
+            m: Matrix1::new(params.inertia),
+            m_inv: Matrix1::new(1.0 / params.inertia),
+            params,
+        })
+    }
+
+    /// Beaver 2 preset.
+    pub fn beaver2() -> Self {
+        Yaw1::new(Yaw1Params::beaver2()).expect("the Beaver 2 preset is valid")
+    }
+}
+
+impl Vehicle<1> for Yaw1 {
+    fn mass(&self) -> &Matrix1<f64> {
+        &self.m
+    }
+    fn mass_inv(&self) -> &Matrix1<f64> {
+        &self.m_inv
+    }
+    #[inline]
+    fn forces(&self, _eta: &Vector1<f64>, _nu: &Vector1<f64>, nu_r: &Vector1<f64>) -> Vector1<f64> {
+        let r = nu_r[0];
+        let p = &self.params;
+        Vector1::new(p.d_lin * r + p.d_quad * r * r.abs() + p.restoring)
+    }
+    fn J(&self, _eta: &Vector1<f64>) -> Result<Matrix1<f64>> {
+        Ok(Matrix1::identity())
+    }
+    fn J_inv(&self, _eta: &Vector1<f64>) -> Matrix1<f64> {
+        Matrix1::identity()
+    }
+    fn J_dot(&self, _eta: &Vector1<f64>, _nu: &Vector1<f64>) -> Result<Matrix1<f64>> {
+        Ok(Matrix1::zeros())
+    }
+    fn current_body(&self, _eta: &Vector1<f64>, _vc: &Vector3<f64>) -> Vector1<f64> {
+        Vector1::zeros()
+    }
+    fn scaled(&self, factor: f64) -> Result<Self> {
+        check_positive("uncertainty (nominal/true factor)", factor)?;
+        let p = &self.params;
+        Yaw1::new(Yaw1Params {
+            inertia: p.inertia * factor,
+            d_lin: p.d_lin * factor,
+            d_quad: p.d_quad * factor,
+            restoring: p.restoring * factor,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn coriolis_is_skew_symmetric(u in -2.0f64..2.0, v in -2.0f64..2.0, w in -2.0f64..2.0,
+                                      p in -1.0f64..1.0, q in -1.0f64..1.0, r in -1.0f64..1.0) {
+            let veh = Fossen6::odin();
+            let nu = Vector6::new(u, v, w, p, q, r);
+            let c = veh.c_rb(&nu) + veh.c_a(&nu);
+            prop_assert!((c + c.transpose()).norm() < 1e-10);
+            // the matrix-free product agrees with the matrix
+            prop_assert!((m2c_times(veh.m_rb(), &nu) - veh.c_rb(&nu) * nu).norm() < 1e-10);
+            // νᵀ C(ν) ν = 0: Coriolis forces do no work
+            prop_assert!(nu.dot(&(c * nu)).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn odin_values() {
+        let v = Fossen6::odin();
+        let a = 0.5 * 1025.0 * (4.0 / 3.0) * std::f64::consts::PI * 0.31f64.powi(3);
+        assert_relative_eq!(v.mass()[(0, 0)], 125.0 + a, epsilon = 1e-9);
+        assert_relative_eq!(v.mass()[(3, 3)], 5.5, epsilon = 1e-12);
+        assert_relative_eq!(
+            v.mass() * v.mass_inv(),
+            Matrix6::identity(),
+            epsilon = 1e-12
+        );
+        // positively buoyant by 10 N: at rest, level, the vehicle is pushed up (−z in NED)
+        let g = v.gvect(&Vector6::zeros());
+        assert_relative_eq!(g[2], 10.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn restoring_moments_right_the_vehicle() {
+        let v = Fossen6::odin();
+        // CG below CB (z_g > 0 in NED): a positive roll gives a positive g4, i.e. ν̇4 < 0
+        for &ang in &[0.1, 0.5, -0.3] {
+            let eta = Vector6::new(0.0, 0.0, 0.0, ang, 0.0, 0.0);
+            let nd = v.nu_dot(
+                &eta,
+                &Vector6::zeros(),
+                &Vector6::zeros(),
+                &Vector6::zeros(),
+            );
+            assert!(nd[3] * ang < 0.0, "roll {ang}: p_dot {}", nd[3]);
+            let eta = Vector6::new(0.0, 0.0, 0.0, 0.0, ang, 0.0);
+            let nd = v.nu_dot(
+                &eta,
+                &Vector6::zeros(),
+                &Vector6::zeros(),
+                &Vector6::zeros(),
+            );
+            assert!(nd[4] * ang < 0.0, "pitch {ang}: q_dot {}", nd[4]);
+        }
+    }
+
+    #[test]
+    fn validation_names_the_parameter() {
+        let mut p = Fossen6Params::odin();
+        p.mass = -1.0;
+        let e = Fossen6::new(p).unwrap_err().to_string();
+        assert!(e.contains("vehicle.mass"), "{e}");
+        let mut p = Fossen6Params::odin();
+        p.added_mass[0][0] = -1e4;
+        let e = Fossen6::new(p).unwrap_err().to_string();
+        assert!(e.contains("positive definite"), "{e}");
+        let mut p = Fossen6Params::odin();
+        p.inertia[0][1] = f64::NAN;
+        assert!(Fossen6::new(p)
+            .unwrap_err()
+            .to_string()
+            .contains("vehicle.inertia[0][1]"));
+    }
+
+    #[test]
+    fn scaled_model() {
+        let v = Fossen6::odin();
+        let n = v.scaled(0.7).unwrap();
+        assert_relative_eq!(n.mass(), &(v.mass() * 0.7), epsilon = 1e-9);
+        assert!(v.scaled(0.0).is_err());
+        let y = Yaw1::beaver2().scaled(0.5).unwrap();
+        assert_relative_eq!(y.params.inertia, 22.0753 * 0.5);
+    }
+}

@@ -1,0 +1,302 @@
+//! Python bindings of `auv_core`, imported as `auvftc._core`. Thin: scenarios arrive as JSON
+//! (built by the Python layer), arrays as numpy arrays; results leave as dicts of numpy arrays.
+//! The GIL is released around every long call, Ctrl-C is polled from the running loop, every
+//! core error becomes a Python exception naming the parameter, and a Rust panic becomes
+//! `auvftc.InternalError` instead of crossing the boundary.
+
+use auv_core::config::{self, ScenarioConfig};
+use auv_core::sim::{Log, Status, Summary};
+use auv_core::AuvError;
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{
+    PyArithmeticError, PyKeyboardInterrupt, PyNotImplementedError, PyRuntimeError, PyValueError,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Mutex;
+
+mod montecarlo;
+
+create_exception!(
+    _core,
+    ParameterError,
+    PyValueError,
+    "A parameter failed validation; the message names it, its value and what is expected."
+);
+create_exception!(
+    _core,
+    ScenarioError,
+    PyValueError,
+    "A scenario could not be read (syntax or type error at the named field)."
+);
+create_exception!(
+    _core,
+    SingularityError,
+    PyArithmeticError,
+    "The Euler-angle kinematics is singular (pitch at ±90°)."
+);
+create_exception!(
+    _core,
+    UnsupportedError,
+    PyNotImplementedError,
+    "A combination the core does not provide."
+);
+create_exception!(
+    _core,
+    InternalError,
+    PyRuntimeError,
+    "A bug in auvftc's core (a Rust panic), reported instead of aborting."
+);
+
+pub(crate) fn to_py(e: AuvError) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        AuvError::InvalidParameter { .. } => ParameterError::new_err(msg),
+        AuvError::Parse(_) => ScenarioError::new_err(msg),
+        AuvError::Singular { .. } => SingularityError::new_err(msg),
+        AuvError::Unsupported(_) => UnsupportedError::new_err(msg),
+    }
+}
+
+/// Run `f` catching panics: a panic becomes `InternalError`.
+pub(crate) fn guarded<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(p) => {
+            let what = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(InternalError::new_err(format!(
+                "internal error in auvftc core: {what}"
+            )))
+        }
+    }
+}
+
+fn parse(json: &str) -> PyResult<ScenarioConfig> {
+    config::parse_scenario(json).map_err(to_py)
+}
+
+pub(crate) fn status_dict<'py>(py: Python<'py>, s: &Status) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("status", s.name())?;
+    d.set_item("message", s.message())?;
+    match s {
+        Status::Finished => {}
+        Status::Diverged { t, quantity, value } => {
+            d.set_item("t", *t)?;
+            d.set_item("quantity", quantity)?;
+            d.set_item("value", *value)?;
+        }
+        Status::Interrupted { t } => d.set_item("t", *t)?,
+    }
+    Ok(d)
+}
+
+pub(crate) fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("status", status_dict(py, &s.status)?)?;
+    d.set_item("steps", s.steps)?;
+    d.set_item(
+        "max_abs_z1_after",
+        PyArray1::from_slice(py, &s.max_abs_z1_after),
+    )?;
+    d.set_item("region", PyArray1::from_slice(py, &s.region))?;
+    d.set_item("in_region_fraction", s.in_region_fraction)?;
+    d.set_item("in_region_after", s.in_region_after)?;
+    d.set_item("time_to_enter", s.time_to_enter)?;
+    d.set_item("energy_abs32", s.energy_abs32)?;
+    d.set_item("energy_sq", s.energy_sq)?;
+    d.set_item("max_abs_u_cmd", s.max_abs_u_cmd)?;
+    d.set_item("max_abs_u", s.max_abs_u)?;
+    d.set_item("max_abs_u_applied", s.max_abs_u_applied)?;
+    d.set_item("u_limit_violations", s.u_limit_violations)?;
+    d.set_item("constraint_active_steps", s.constraint_active_steps)?;
+    Ok(d)
+}
+
+fn log_dict<'py>(py: Python<'py>, log: Log, n_dof: usize) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let rows = log.len;
+    for (name, width, data) in log.columns {
+        let arr = PyArray1::from_vec(py, data);
+        if width == 1 {
+            d.set_item(name, arr)?;
+        } else if name == "rho_hat" {
+            d.set_item(name, arr.reshape([rows, 4, n_dof])?)?;
+        } else {
+            d.set_item(name, arr.reshape([rows, width])?)?;
+        }
+    }
+    Ok(d)
+}
+
+/// Poll Python's signal handlers from a detached loop; the first error (KeyboardInterrupt) is kept.
+pub(crate) struct SignalPoll {
+    pub err: Mutex<Option<PyErr>>,
+}
+
+impl SignalPoll {
+    pub fn new() -> Self {
+        SignalPoll {
+            err: Mutex::new(None),
+        }
+    }
+    pub fn poll(&self) -> bool {
+        let mut guard = self.err.lock().unwrap_or_else(|e| e.into_inner());
+        if guard.is_some() {
+            return true;
+        }
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            *guard = Some(e);
+            return true;
+        }
+        false
+    }
+    pub fn take(&self) -> Option<PyErr> {
+        self.err.lock().unwrap_or_else(|e| e.into_inner()).take()
+    }
+}
+
+/// simulate(scenario_json, log=True) -> (summary: dict, log: dict | None)
+///
+/// Run one closed-loop scenario (JSON of the Python `Scenario`). The GIL is released while it
+/// runs; Ctrl-C raises KeyboardInterrupt within milliseconds.
+#[pyfunction]
+#[pyo3(signature = (scenario_json, log = true))]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    log: bool,
+) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
+    let cfg = parse(scenario_json)?;
+    let n = cfg.vehicle.dof();
+    let poll = SignalPoll::new();
+    let res =
+        py.detach(|| guarded(|| config::run_scenario(&cfg, log, &|| poll.poll()).map_err(to_py)));
+    let (summary, lg) = res?;
+    if let Some(e) = poll.take() {
+        return Err(e);
+    }
+    if matches!(summary.status, Status::Interrupted { .. }) {
+        return Err(PyKeyboardInterrupt::new_err("simulation interrupted"));
+    }
+    let lg = match lg {
+        Some(l) => Some(log_dict(py, l, n)?),
+        None => None,
+    };
+    Ok((summary_dict(py, &summary)?, lg))
+}
+
+/// validate_scenario(scenario_json) -> (n_dof, n_thrusters): raise if the scenario is invalid.
+#[pyfunction]
+fn validate_scenario(py: Python<'_>, scenario_json: &str) -> PyResult<(usize, usize)> {
+    let cfg = parse(scenario_json)?;
+    py.detach(|| guarded(|| config::build(&cfg).map(|s| s.dims()).map_err(to_py)))
+}
+
+/// open_loop(config_json, u_cmd: (steps, thrusters) array) -> dict of arrays
+///
+/// The plant alone under a thrust-command sequence (with saturation, faults and current).
+#[pyfunction]
+fn open_loop<'py>(
+    py: Python<'py>,
+    config_json: &str,
+    u_cmd: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = config::parse_open_loop(config_json).map_err(to_py)?;
+    let n = cfg.vehicle.dof();
+    let m = cfg.thrusters.count();
+    let shape = u_cmd.shape().to_vec();
+    if shape[1] != m {
+        return Err(ParameterError::new_err(format!("invalid parameter `u_cmd` = an array of shape {shape:?}: expected shape (steps, {m}), one column per thruster")));
+    }
+    let data: Vec<f64> = u_cmd.as_array().iter().cloned().collect();
+    let (lg, xf, st) =
+        py.detach(|| guarded(|| config::run_open_loop(&cfg, &data).map_err(to_py)))?;
+    let d = log_dict(py, lg, n)?;
+    d.set_item("x_final", PyArray1::from_vec(py, xf))?;
+    d.set_item("status", status_dict(py, &st)?)?;
+    Ok(d)
+}
+
+/// plant_derivative(vehicle_json, eta, nu, tau, vc_earth) -> xdot (2n,)
+#[pyfunction]
+fn plant_derivative<'py>(
+    py: Python<'py>,
+    vehicle_json: &str,
+    eta: PyReadonlyArray1<'py, f64>,
+    nu: PyReadonlyArray1<'py, f64>,
+    tau: PyReadonlyArray1<'py, f64>,
+    vc_earth: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let v: config::VehicleConfig = serde_json::from_str(vehicle_json)
+        .map_err(|e| ScenarioError::new_err(format!("could not read vehicle: {e}")))?;
+    let vc = vc_earth.as_slice()?;
+    if vc.len() != 3 {
+        return Err(ParameterError::new_err(format!(
+            "invalid parameter `vc_earth` = {} values: expected 3 (NED current, m/s)",
+            vc.len()
+        )));
+    }
+    let vc = [vc[0], vc[1], vc[2]];
+    let out = guarded(|| {
+        config::plant_derivative(&v, eta.as_slice()?, nu.as_slice()?, tau.as_slice()?, &vc)
+            .map_err(to_py)
+    })?;
+    Ok(PyArray1::from_vec(py, out))
+}
+
+/// replay_controller(scenario_json, t, eta, nu, u_prev) -> dict: the scenario's controller fed
+/// recorded measurements from its initial state.
+#[pyfunction]
+fn replay_controller<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    t: PyReadonlyArray1<'py, f64>,
+    eta: PyReadonlyArray2<'py, f64>,
+    nu: PyReadonlyArray2<'py, f64>,
+    u_prev: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = parse(scenario_json)?;
+    let n = cfg.vehicle.dof();
+    let flat =
+        |a: &PyReadonlyArray2<'py, f64>| -> Vec<f64> { a.as_array().iter().cloned().collect() };
+    let (tv, ev, nv, uv) = (t.as_array().to_vec(), flat(&eta), flat(&nu), flat(&u_prev));
+    let lg = py.detach(|| {
+        guarded(|| {
+            let mut s = config::build(&cfg).map_err(to_py)?;
+            s.replay_controller(&tv, &ev, &nv, &uv).map_err(to_py)
+        })
+    })?;
+    log_dict(py, lg, n)
+}
+
+/// presets_json() -> str: the core's presets (vehicles, thrusters, controller settings).
+#[pyfunction]
+fn presets_json() -> String {
+    config::presets_json()
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("ParameterError", py.get_type::<ParameterError>())?;
+    m.add("ScenarioError", py.get_type::<ScenarioError>())?;
+    m.add("SingularityError", py.get_type::<SingularityError>())?;
+    m.add("UnsupportedError", py.get_type::<UnsupportedError>())?;
+    m.add("InternalError", py.get_type::<InternalError>())?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(open_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(plant_derivative, m)?)?;
+    m.add_function(wrap_pyfunction!(replay_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(presets_json, m)?)?;
+    montecarlo::register(m)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

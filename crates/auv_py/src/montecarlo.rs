@@ -1,0 +1,6 @@
+//! Monte Carlo bindings (filled in by the Monte Carlo engine).
+use pyo3::prelude::*;
+
+pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+    Ok(())
+}

@@ -1,0 +1,139 @@
+"""The paper's simulations (§5) as named, ready-made scenarios, and its published numbers.
+
+ODIN runs: eta0 = [0.4, 0.4, -0.4, pi/18, pi/18, pi/9], nu0 = 0, 100 s, nominal model = 70 %
+of the true one, the paper's current (Eq. 25) from t = 0, thrusters +-200 N, +-100 N/s.
+Case 1: no fault. Case 2: Eq. 26 on thruster 1 and thruster 5 failed from 20 s. Case 3: Eq. 27
+on thruster 1 and thruster 5 failed from 20 s. ``-small``: eps1 = [0.1]*3 + [0.05]*3.
+Comparison (§5.1.3): eta0 = [0.04, 0.04, -0.04, pi/360, pi/360, pi/180], no fault, current
+from 50 s (``-calm``: no current), region 0.3/0.15 for both controllers.
+Beaver 2 (§5.2): the yaw model of Eq. 28; the controller's model is the paper's identified
+model and the simulated "pool" plant is 25 % heavier/more damped than it (nominal = 0.8 x true),
+with compass noise of 0.5 deg RMS (HMR3000); faults on thruster 1; 100 s.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Dict, List, Optional
+
+from .faults import Eq26, Eq27, NoFault, TotalFailure
+from .scenario import (Backstepping, ComputedTorque, Current, Ellipse, FigureEight,
+                       Fossen6Vehicle, RegionPotential, Scenario, Thrusters, YawExp, YawTwoStep,
+                       YawVehicle)
+
+PI = math.pi
+ETA0_ODIN = (0.4, 0.4, -0.4, PI / 18, PI / 18, PI / 9)
+ETA0_COMPARE = (0.04, 0.04, -0.04, PI / 360, PI / 360, PI / 180)
+SMALL_EPS1 = (0.1, 0.1, 0.1, 0.05, 0.05, 0.05)
+#: Beaver 2: nominal (the paper's identified model) = BEAVER_UNCERTAINTY x simulated plant.
+BEAVER_UNCERTAINTY = 0.8
+#: HMR3000 heading accuracy, 0.5 deg RMS.
+COMPASS_NOISE = math.radians(0.5)
+
+#: The paper's Tables 1-2: max |z1| after 10 s, in the order [x, y, z, roll, pitch, yaw].
+#: The tables' columns read "Pitch Roll Yaw"; eta is [.., phi (roll), theta (pitch), psi], and
+#: the tables' 4th column is listed here as roll, the 5th as pitch, as printed.
+PAPER_MAX_ABS_Z1: Dict[str, List[float]] = {
+    "ellipse-case1": [0.17, 0.16, 0.14, 0.0036, 0.0047, 1.5e-6],
+    "ellipse-case2": [0.17, 0.16, 0.15, 0.0010, 0.0012, 0.023],
+    "ellipse-case3": [0.19, 0.16, 0.15, 0.0010, 0.0014, 0.024],
+    "ellipse-case2-small": [0.060, 0.055, 0.049, 0.0009, 0.0010, 0.021],
+    "eight-case2": [0.17, 0.17, 0.14, 0.001, 0.00006, 0.024],
+    "eight-case2-small": [0.056, 0.056, 0.047, 0.001, 9.7e-5, 0.027],
+}
+
+#: What the paper reports qualitatively for the comparison runs and Beaver 2.
+PAPER_CLAIMS: Dict[str, str] = {
+    "compare-ellipse-rpf": "leaves the region under current (Fig. 5)",
+    "compare-eight-rpf": "leaves the region under current (Fig. 6)",
+    "compare-ellipse-rpf-calm": "holds the region without current (Fig. 5)",
+    "compare-eight-rpf-calm": "holds the region without current (Fig. 6)",
+    "compare-ellipse-ours": "holds the region with current",
+    "compare-eight-ours": "holds the region with current",
+    "compare-ellipse-ours-calm": "holds the region",
+    "compare-eight-ours-calm": "holds the region",
+}
+
+
+def _odin(name: str, trajectory, faults=(), eps1=None, eta0=ETA0_ODIN,
+          current: Optional[Current] = None, controller=None) -> Scenario:
+    ctrl = controller if controller is not None else Backstepping.odin()
+    if eps1 is not None and isinstance(ctrl, Backstepping):
+        ctrl = ctrl.replace(eps1=eps1)
+    return Scenario(
+        name=name, vehicle=Fossen6Vehicle.odin(), thrusters=Thrusters.odin(), controller=ctrl,
+        trajectory=trajectory, eta0=eta0, faults=tuple(faults),
+        current=current if current is not None else Current.paper(), t_final=100.0,
+        uncertainty=0.7, seed=2017)
+
+
+def _case_faults(case: int):
+    if case == 1:
+        return ()
+    first = Eq26(onset=20.0) if case == 2 else Eq27(onset=20.0)
+    return (first, NoFault(), NoFault(), NoFault(), TotalFailure(onset=20.0), NoFault(),
+            NoFault(), NoFault())
+
+
+def _beaver(name: str, trajectory, fault, eps1: float = 0.1) -> Scenario:
+    ctrl = Backstepping.beaver2().replace(eps1=[eps1])
+    return Scenario(
+        name=name, vehicle=YawVehicle.beaver2().scaled(1.0 / BEAVER_UNCERTAINTY),
+        thrusters=Thrusters.beaver2(), controller=ctrl, trajectory=trajectory, eta0=(0.0,),
+        faults=(fault, NoFault()), current=Current.none(), t_final=100.0,
+        uncertainty=BEAVER_UNCERTAINTY, eta_noise_std=(COMPASS_NOISE,), seed=2015)
+
+
+def _builders() -> Dict[str, Callable[[], Scenario]]:
+    b: Dict[str, Callable[[], Scenario]] = {
+        "ellipse-case1": lambda: _odin("ellipse-case1", Ellipse(), _case_faults(1)),
+        "ellipse-case2": lambda: _odin("ellipse-case2", Ellipse(), _case_faults(2)),
+        "ellipse-case3": lambda: _odin("ellipse-case3", Ellipse(), _case_faults(3)),
+        "ellipse-case2-small": lambda: _odin("ellipse-case2-small", Ellipse(), _case_faults(2),
+                                             eps1=SMALL_EPS1),
+        "eight-case2": lambda: _odin("eight-case2", FigureEight(), _case_faults(2)),
+        "eight-case2-small": lambda: _odin("eight-case2-small", FigureEight(), _case_faults(2),
+                                           eps1=SMALL_EPS1),
+    }
+    for traj_name, traj in (("ellipse", Ellipse()), ("eight", FigureEight())):
+        for ctrl_name in ("ours", "rpf"):
+            for calm in (False, True):
+                name = f"compare-{traj_name}-{ctrl_name}" + ("-calm" if calm else "")
+                cur = Current.none() if calm else Current.paper(onset=50.0)
+                ctrl = Backstepping.odin() if ctrl_name == "ours" else RegionPotential()
+                b[name] = (lambda name=name, traj=traj, cur=cur, ctrl=ctrl:
+                           _odin(name, traj, (), eta0=ETA0_COMPARE, current=cur,
+                                 controller=ctrl))
+    # precise-tracking baseline for the energy comparison (not in the paper)
+    b["precise-ellipse-case1"] = lambda: _odin(
+        "precise-ellipse-case1", Ellipse(), (), controller=ComputedTorque.for_dof(6)).replace(
+        region=(0.3, 0.3, 0.3, 0.15, 0.15, 0.15))
+    for yaw_name, traj in (("yaw1", YawExp()), ("yaw2", YawTwoStep())):
+        for eq, fault in (("eq26", Eq26(onset=20.0)), ("eq27", Eq27(onset=20.0))):
+            name = f"beaver-{yaw_name}-{eq}"
+            b[name] = lambda name=name, traj=traj, fault=fault: _beaver(name, traj, fault)
+    for eq, fault in (("eq26", Eq26(onset=20.0)), ("eq27", Eq27(onset=20.0))):
+        name = f"beaver-yaw1-{eq}-small"
+        b[name] = lambda name=name, fault=fault: _beaver(name, YawExp(), fault, eps1=0.05)
+    return b
+
+
+_BUILDERS = _builders()
+
+#: Names of every paper scenario, in the order of the paper.
+PAPER_SCENARIOS: List[str] = list(_BUILDERS)
+
+
+def paper_scenario(name: str) -> Scenario:
+    """The named scenario of the paper (see ``PAPER_SCENARIOS``)."""
+    try:
+        return _BUILDERS[name]()
+    except KeyError:
+        from . import _core
+
+        raise _core.ParameterError(
+            f"invalid parameter `name` = {name!r}: expected a paper scenario, one of "
+            f"{', '.join(PAPER_SCENARIOS)}") from None
+
+
+__all__ = ["PAPER_CLAIMS", "PAPER_MAX_ABS_Z1", "PAPER_SCENARIOS", "paper_scenario"]

@@ -1,0 +1,107 @@
+"""Simulation results: named numpy arrays, summary metrics, a status; saved to ``.npz``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Dict, Optional, Union
+
+import numpy as np
+
+from . import _atomic, _core
+from .scenario import Scenario, scenario_from
+
+#: DOF names of a 6-DOF vehicle, in the order of eta.
+DOF_NAMES_6 = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+class Result:
+    """One run: arrays (``result.t``, ``result.eta``, ``result["z1"]`` ...), ``summary``
+    metrics, and ``status`` ("finished", "diverged", "interrupted") with ``status_info``.
+
+    Arrays (rows are control steps t_k = k T, state at the start of the step): t (s), eta,
+    nu, eta_d (desired), eta_d_adj (Eq. 24), eta_R (Eq. 9), z1, z2, alpha, u_cmd (the law's u*),
+    u (after constraint handling), u_applied (delivered by the thrusters), tau (N, N m),
+    rho_hat (steps, 4, n), K (loss of effectiveness per thruster), current (NED, m/s), phi.
+    """
+
+    def __init__(self, scenario: Scenario, summary: Dict[str, Any],
+                 arrays: Optional[Dict[str, np.ndarray]]):
+        self.scenario = scenario
+        self.summary = dict(summary)
+        self.status_info: Dict[str, Any] = dict(self.summary.pop("status"))
+        self.arrays: Dict[str, np.ndarray] = dict(arrays or {})
+
+    @property
+    def status(self) -> str:
+        return str(self.status_info["status"])
+
+    @property
+    def finished(self) -> bool:
+        return self.status == "finished"
+
+    @property
+    def dof_names(self) -> tuple:
+        return DOF_NAMES_6 if self.scenario.n_dof == 6 else ("yaw",)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.arrays[name]
+
+    def __getattr__(self, name: str) -> Any:
+        arrays = self.__dict__.get("arrays", {})
+        if name in arrays:
+            return arrays[name]
+        raise AttributeError(name)
+
+    def __repr__(self) -> str:
+        return (f"Result({self.scenario.name!r}, {self.status_info['message']}, "
+                f"{self.summary['steps']} steps)")
+
+    def metrics(self) -> Dict[str, Any]:
+        """Summary metrics as plain Python values (JSON-ready)."""
+        out: Dict[str, Any] = {"name": self.scenario.name, "status": self.status,
+                               "status_message": self.status_info.get("message")}
+        for k, v in self.summary.items():
+            out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+        return out
+
+    def save(self, path: Union[str, Path]) -> Path:
+        """Save arrays, summary, status and scenario to a ``.npz`` file (written atomically)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(".npz")
+        meta = json.dumps({"scenario": self.scenario.to_dict(), "summary": self.metrics(),
+                           "status": self.status_info})
+
+        def write(f: Any) -> None:
+            np.savez_compressed(f, __meta__=np.array(meta), **self.arrays)
+
+        _atomic.write_with(path, write)
+        return path
+
+    @classmethod
+    def load(cls, path: Union[str, Path]) -> "Result":
+        """Read a result written by ``save``."""
+        with np.load(Path(path), allow_pickle=False) as z:
+            meta = json.loads(str(z["__meta__"]))
+            arrays = {k: z[k] for k in z.files if k != "__meta__"}
+        summary = {k: (np.asarray(v) if isinstance(v, list) else v)
+                   for k, v in meta["summary"].items() if k not in ("name", "status",
+                                                               "status_message")}
+        summary["status"] = meta["status"]
+        return cls(Scenario.from_dict(meta["scenario"]), summary, arrays)
+
+
+def simulate(scenario: Union[Scenario, str, Path, Dict[str, Any]], log: bool = True) -> Result:
+    """Run one closed-loop scenario in the Rust core and return its :class:`Result`.
+
+    `scenario` may be a Scenario, a paper scenario name (see ``auvftc.paper_scenario``), a TOML
+    or JSON file, or a dict. With ``log=False`` only the summary metrics are kept. The GIL is
+    released while the core runs; Ctrl-C raises KeyboardInterrupt.
+    """
+    sc = scenario_from(scenario)
+    summary, arrays = _core.simulate(sc.to_json(), log)
+    return Result(sc, summary, arrays)
+
+
+__all__ = ["DOF_NAMES_6", "Result", "simulate"]

@@ -1,0 +1,678 @@
+"""Scenario definitions: vehicles, thrusters, fault models, current, controllers, trajectories.
+
+Every class is a frozen dataclass that serialises to the JSON the Rust core reads
+(``to_dict``), so a scenario is data: build one in a few lines of Python, change a field with
+``scenario.replace(...)`` (or ``dataclasses.replace``), or read one from a TOML file.
+
+Conventions: eta = [x, y, z, phi, theta, psi] (earth frame, NED, metres; ZYX Euler angles,
+radians); nu = [u, v, w, p, q, r] (body frame, m/s and rad/s); thrust in newtons.
+Default values (ODIN-like vehicle, the paper's gains) are read from the Rust core's presets,
+where they are defined once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+from . import _core
+
+Vec = Tuple[float, ...]
+
+
+@lru_cache(maxsize=None)
+def presets() -> Dict[str, Any]:
+    """The core's presets: vehicles, thruster sets, the paper's controller settings, current."""
+    return json.loads(_core.presets_json())
+
+
+def _tup(x: Any) -> Any:
+    """Lists (nested) to tuples, so that frozen dataclasses hold hashable values."""
+    if isinstance(x, (list, tuple)):
+        return tuple(_tup(v) for v in x)
+    if hasattr(x, "tolist"):
+        return _tup(x.tolist())
+    return x
+
+
+def _lists(x: Any) -> Any:
+    if isinstance(x, (list, tuple)):
+        return [_lists(v) for v in x]
+    if hasattr(x, "tolist"):
+        return x.tolist()
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return x.to_dict()  # type: ignore[union-attr]
+    return x
+
+
+class _Data:
+    """Common behaviour: to_dict with the core's ``kind`` tag, replace()."""
+
+    KIND: str = ""
+
+    def to_dict(self) -> Dict[str, Any]:
+        d: Dict[str, Any] = {"kind": self.KIND} if self.KIND else {}
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            d[f.name] = _lists(getattr(self, f.name))
+        return d
+
+    def replace(self, **changes: Any) -> Any:
+        """A copy with `changes` applied (lists are stored as tuples)."""
+        return dataclasses.replace(self, **{k: _tup(v) for k, v in changes.items()})  # type: ignore[type-var]
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            object.__setattr__(self, f.name, _tup(getattr(self, f.name)))
+
+
+# ----------------------------------------------------------------------------------------------
+# Vehicles
+
+
+def _odin(key: str) -> Any:
+    return _tup(presets()["vehicles"]["odin"][key])
+
+
+def _beaver(key: str) -> Any:
+    return presets()["vehicles"]["beaver2"][key]
+
+
+@dataclass(frozen=True)
+class Fossen6Vehicle(_Data):
+    """6-DOF vehicle in Fossen's form (Eq. 1). Defaults: the ODIN-like sphere of SPEC §3.
+
+    mass (kg); r_g, r_b (m, body frame, w.r.t. the origin CO); inertia I_o about CO (kg m^2,
+    3x3); added_mass M_A (6x6); d_lin, d_quad (D(nu_r) = diag(d_lin + d_quad |nu_r|));
+    weight W and buoyancy B (N).
+    """
+
+    KIND = "fossen6"
+    mass: float = field(default_factory=lambda: _odin("mass"))
+    r_g: Vec = field(default_factory=lambda: _odin("r_g"))
+    r_b: Vec = field(default_factory=lambda: _odin("r_b"))
+    inertia: Tuple[Vec, ...] = field(default_factory=lambda: _odin("inertia"))
+    added_mass: Tuple[Vec, ...] = field(default_factory=lambda: _odin("added_mass"))
+    d_lin: Vec = field(default_factory=lambda: _odin("d_lin"))
+    d_quad: Vec = field(default_factory=lambda: _odin("d_quad"))
+    weight: float = field(default_factory=lambda: _odin("weight"))
+    buoyancy: float = field(default_factory=lambda: _odin("buoyancy"))
+
+    n_dof = 6
+
+    @classmethod
+    def odin(cls) -> "Fossen6Vehicle":
+        """The ODIN-like preset (m = 125 kg sphere of radius 0.31 m, B = W + 10 N)."""
+        return cls()
+
+    def scaled(self, factor: float) -> "Fossen6Vehicle":
+        """Every inertial, damping and restoring parameter multiplied by `factor`."""
+        f = float(factor)
+        return self.replace(
+            mass=self.mass * f,
+            inertia=[[x * f for x in r] for r in self.inertia],
+            added_mass=[[x * f for x in r] for r in self.added_mass],
+            d_lin=[x * f for x in self.d_lin],
+            d_quad=[x * f for x in self.d_quad],
+            weight=self.weight * f,
+            buoyancy=self.buoyancy * f,
+        )
+
+
+@dataclass(frozen=True)
+class YawVehicle(_Data):
+    """1-DOF yaw model (Eq. 28): M_psi r_dot + D_psi1 r + D_psi2 r|r| + g_psi = T_r.
+
+    Defaults: Beaver 2 (M_psi = 22.0753 kg m^2, D_psi1 = 4.4458, D_psi2 = 15.4308, g_psi = 0.5828).
+    """
+
+    KIND = "yaw1"
+    inertia: float = field(default_factory=lambda: _beaver("inertia"))
+    d_lin: float = field(default_factory=lambda: _beaver("d_lin"))
+    d_quad: float = field(default_factory=lambda: _beaver("d_quad"))
+    restoring: float = field(default_factory=lambda: _beaver("restoring"))
+
+    n_dof = 1
+
+    @classmethod
+    def beaver2(cls) -> "YawVehicle":
+        """Beaver 2's yaw model as identified by Zhang et al. (2015)."""
+        return cls()
+
+    def scaled(self, factor: float) -> "YawVehicle":
+        """Every parameter multiplied by `factor`."""
+        f = float(factor)
+        return self.replace(
+            inertia=self.inertia * f,
+            d_lin=self.d_lin * f,
+            d_quad=self.d_quad * f,
+            restoring=self.restoring * f,
+        )
+
+
+Vehicle = Union[Fossen6Vehicle, YawVehicle]
+
+
+# ----------------------------------------------------------------------------------------------
+# Thrusters
+
+
+@dataclass(frozen=True)
+class Thrusters(_Data):
+    """Thruster matrix B (rows: DOF, columns: thrusters; tau = B u) and limits per thruster:
+    amplitude u_min..u_max (N) and rate rate_min..rate_max (N/s), Eq. 21."""
+
+    b: Tuple[Vec, ...]
+    u_min: Vec
+    u_max: Vec
+    rate_min: Vec
+    rate_max: Vec
+
+    @classmethod
+    def preset(cls, name: str) -> "Thrusters":
+        return cls(**presets()["thrusters"][name])
+
+    @classmethod
+    def odin(cls) -> "Thrusters":
+        """ODIN's 8 thrusters (B as printed in §5.1), +-200 N, +-100 N/s."""
+        return cls.preset("odin")
+
+    @classmethod
+    def beaver2(cls) -> "Thrusters":
+        """Beaver 2's two yaw thrusters, B = [-0.74, 0.74], +-30 N; rate +-60 N/s (not given in
+        the paper; our assumption)."""
+        return cls.preset("beaver2")
+
+    @classmethod
+    def symmetric(cls, b: Sequence[Sequence[float]], amplitude: float, rate: float) -> "Thrusters":
+        """Equal limits +-amplitude (N), +-rate (N/s) on every thruster."""
+        m = len(b[0])
+        return cls(b=b, u_min=[-amplitude] * m, u_max=[amplitude] * m, rate_min=[-rate] * m,
+                   rate_max=[rate] * m)
+
+    @property
+    def count(self) -> int:
+        return len(self.b[0])
+
+    def with_limits(self, amplitude: float, rate: float) -> "Thrusters":
+        """The same B with symmetric limits."""
+        return Thrusters.symmetric(self.b, amplitude, rate)
+
+
+# ----------------------------------------------------------------------------------------------
+# Current
+
+
+@dataclass(frozen=True)
+class Current(_Data):
+    """Gauss-Markov current (Eq. 25): V_c' + mu V_c = w, w ~ N(w_mean, w_var) per control step
+    (Euler); sideslip beta_c ~ N(0, beta_var_deg2) deg, attack alpha_c = alpha_ratio beta_c.
+    Zero before `onset` (s)."""
+
+    enabled: bool = True
+    mu: float = 3.0
+    w_mean: float = -1.5
+    w_var: float = 1.0
+    beta_var_deg2: float = 50.0
+    alpha_ratio: float = 0.5
+    onset: float = 0.0
+    v0: float = 0.0
+
+    @classmethod
+    def none(cls) -> "Current":
+        """No current."""
+        return cls(enabled=False)
+
+    @classmethod
+    def paper(cls, onset: float = 0.0) -> "Current":
+        """The paper's current (mu = 3, w ~ N(-1.5, 1), beta ~ N(0, 50 deg^2)) from `onset`."""
+        return cls(onset=onset)
+
+
+# ----------------------------------------------------------------------------------------------
+# Controllers
+
+
+def _ctrl(name: str, key: str) -> Any:
+    return _tup(presets()["controllers"][name][key])
+
+
+@dataclass(frozen=True)
+class Backstepping(_Data):
+    """The paper's backstepping adaptive region-tracking FTC (Eq. 15, 19, 20, 22, 24).
+
+    eps1: region of z1 (m, rad); eps2: region of z2 (m/s, rad/s); g1, g2, k, sigma: gains of
+    Eq. 15/19 and P (Eq. 3); omega_n (rad/s), xi: reference model (Eq. 9); gamma: diagonals of
+    Gamma_0..Gamma_3 (Eq. 20); adjust: desired-trajectory adjustment (Eq. 24);
+    fault_compensation: "literal" (Eq. 19c/20d as printed), "projected" (the documented fix,
+    docs/divergence.md) or "off"; rho3_max, rho3_leak: bound and leakage of rho_hat_3 for
+    "projected". Defaults: the paper's ODIN values (§5.1).
+    """
+
+    KIND = "backstepping"
+    eps1: Vec = field(default_factory=lambda: _ctrl("backstepping_odin", "eps1"))
+    eps2: Vec = field(default_factory=lambda: _ctrl("backstepping_odin", "eps2"))
+    g1: float = field(default_factory=lambda: _ctrl("backstepping_odin", "g1"))
+    g2: float = field(default_factory=lambda: _ctrl("backstepping_odin", "g2"))
+    k: float = field(default_factory=lambda: _ctrl("backstepping_odin", "k"))
+    sigma: Vec = field(default_factory=lambda: _ctrl("backstepping_odin", "sigma"))
+    omega_n: float = field(default_factory=lambda: _ctrl("backstepping_odin", "omega_n"))
+    xi: float = field(default_factory=lambda: _ctrl("backstepping_odin", "xi"))
+    gamma: Tuple[Vec, ...] = field(default_factory=lambda: _ctrl("backstepping_odin", "gamma"))
+    adjust: bool = True
+    fault_compensation: str = field(
+        default_factory=lambda: _ctrl("backstepping_odin", "fault_compensation"))
+    rho3_max: float = field(default_factory=lambda: _ctrl("backstepping_odin", "rho3_max"))
+    rho3_leak: float = field(default_factory=lambda: _ctrl("backstepping_odin", "rho3_leak"))
+
+    @classmethod
+    def odin(cls) -> "Backstepping":
+        """The paper's ODIN gains (§5.1)."""
+        return cls()
+
+    @classmethod
+    def beaver2(cls) -> "Backstepping":
+        """The paper's Beaver 2 gains (§5.2): eps1 = 0.1, eps2 = 0.3, c1 = 2, c2 = 5, ..."""
+        d = dict(presets()["controllers"]["backstepping_beaver2"])
+        d.pop("kind")
+        return cls(**d)
+
+    @property
+    def region(self) -> Vec:
+        return self.eps1
+
+
+@dataclass(frozen=True)
+class RegionPotential(_Data):
+    """Region-potential-function controller (Li et al. 2010; Ismail et al. 2014), §5.1.3.
+
+    eps: region (m, rad); kp, kv: K_p, K_v diagonals; ld: L_d diagonal (13 regressor
+    parameters); power: N of the potential; a: gain of eta_r_dot = eta_d_dot - a dXi.
+    Defaults: the paper's gains.
+    """
+
+    KIND = "rpf"
+    eps: Vec = field(default_factory=lambda: _ctrl("rpf_odin", "eps"))
+    kp: Vec = field(default_factory=lambda: _ctrl("rpf_odin", "kp"))
+    kv: Vec = field(default_factory=lambda: _ctrl("rpf_odin", "kv"))
+    ld: Vec = field(default_factory=lambda: _ctrl("rpf_odin", "ld"))
+    power: int = field(default_factory=lambda: _ctrl("rpf_odin", "power"))
+    a: float = field(default_factory=lambda: _ctrl("rpf_odin", "a"))
+
+    @property
+    def region(self) -> Vec:
+        return self.eps
+
+
+@dataclass(frozen=True)
+class ComputedTorque(_Data):
+    """Precise-tracking baseline: computed torque with PD feedback on the reference model.
+
+    kp (1/s^2), kd (1/s) diagonals; omega_n, xi of the reference model.
+    """
+
+    KIND = "computed_torque"
+    kp: Vec = field(default_factory=lambda: _ctrl("computed_torque_odin", "kp"))
+    kd: Vec = field(default_factory=lambda: _ctrl("computed_torque_odin", "kd"))
+    omega_n: float = 3.0
+    xi: float = 0.7
+
+    @classmethod
+    def for_dof(cls, n: int, omega_c: float = 1.5) -> "ComputedTorque":
+        """Critically damped error dynamics of bandwidth omega_c (rad/s) on n DOF."""
+        return cls(kp=[omega_c**2] * n, kd=[2 * omega_c] * n)
+
+    @property
+    def region(self) -> Vec:
+        return ()
+
+
+Controller = Union[Backstepping, RegionPotential, ComputedTorque]
+
+
+# ----------------------------------------------------------------------------------------------
+# Trajectories
+
+
+@dataclass(frozen=True)
+class Ellipse(_Data):
+    """x_d = a(1 - cos wt), y_d = b sin wt, z_d = z_ratio x_d, angles 0 (§5.1.1)."""
+
+    KIND = "ellipse"
+    a: float = 6.0
+    b: float = 3.0
+    omega: float = 0.15
+    z_ratio: float = -0.2
+
+
+@dataclass(frozen=True)
+class FigureEight(_Data):
+    """x_d = a(1 - cos wt), y_d = b sin 2wt, z_d = z_ratio x_d, angles 0 (§5.1.2)."""
+
+    KIND = "eight"
+    a: float = 4.0
+    b: float = 2.0
+    omega: float = 0.1
+    z_ratio: float = -0.2
+
+
+@dataclass(frozen=True)
+class YawExp(_Data):
+    """Eq. 29: psi_d = amplitude (1 - exp(-rate t)) (rad)."""
+
+    KIND = "yaw_exp"
+    amplitude: float = 0.75 * math.pi
+    rate: float = 0.1
+
+
+@dataclass(frozen=True)
+class YawTwoStep(_Data):
+    """Eq. 30: a1 (1 - e^{-rate t}) up to t_switch, then a1 + a2 (1 - e^{-rate (t - t_switch)})."""
+
+    KIND = "yaw_two_step"
+    a1: float = 0.45 * math.pi
+    a2: float = 0.3 * math.pi
+    t_switch: float = 50.0
+    rate: float = 0.1
+
+
+@dataclass(frozen=True)
+class Constant(_Data):
+    """A constant set-point eta_d."""
+
+    KIND = "constant"
+    value: Vec = ()
+
+
+@dataclass(frozen=True)
+class Sampled(_Data):
+    """A user's trajectory: rows `values[i]` (one per DOF) at strictly increasing times `t[i]`
+    (s), linearly interpolated and held outside [t[0], t[-1]]."""
+
+    KIND = "sampled"
+    t: Vec = ()
+    values: Tuple[Vec, ...] = ()
+
+
+Trajectory = Union[Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled]
+
+# ----------------------------------------------------------------------------------------------
+# Faults (see also auvftc.faults for the user-facing constructors)
+
+from .faults import FaultProfile, NoFault, fault_from_dict  # noqa: E402
+
+# ----------------------------------------------------------------------------------------------
+# Scenario
+
+
+@dataclass(frozen=True)
+class Scenario(_Data):
+    """A closed-loop scenario.
+
+    vehicle: the true plant; thrusters: B and limits; controller: its settings; trajectory:
+    eta_d(t); eta0, nu0: initial state; faults: one profile per thruster (empty: healthy);
+    current; dt: control interval T (s); t_final (s); substeps: RK4 steps per T; uncertainty:
+    nominal model = uncertainty x true model; seed: random streams (current, noise);
+    eta_noise_std: measurement noise on eta (per DOF); region: region for the metrics (empty:
+    the controller's eps1/eps); t_transient: the metrics count from this time (s).
+    """
+
+    name: str
+    vehicle: Vehicle
+    thrusters: Thrusters
+    controller: Controller
+    trajectory: Trajectory
+    eta0: Vec
+    nu0: Vec = ()
+    faults: Tuple[FaultProfile, ...] = ()
+    current: Current = field(default_factory=Current.none)
+    dt: float = 0.01
+    t_final: float = 100.0
+    substeps: int = 1
+    uncertainty: float = 0.7
+    seed: int = 0
+    eta_noise_std: Vec = ()
+    region: Vec = ()
+    t_transient: float = 10.0
+
+    def __post_init__(self) -> None:
+        for f in ("eta0", "nu0", "eta_noise_std", "region", "faults"):
+            object.__setattr__(self, f, _tup(getattr(self, f)))
+
+    @property
+    def n_dof(self) -> int:
+        return int(self.vehicle.n_dof)
+
+    @property
+    def n_thrusters(self) -> int:
+        return self.thrusters.count
+
+    @property
+    def metric_region(self) -> Vec:
+        """The region the metrics use."""
+        return self.region or self.controller.region
+
+    def with_fault(self, thruster: int, profile: FaultProfile) -> "Scenario":
+        """A copy with `profile` on thruster `thruster` (0-based)."""
+        m = self.n_thrusters
+        if not 0 <= thruster < m:
+            raise _core.ParameterError(
+                f"invalid parameter `thruster` = {thruster}: expected an index in 0..{m - 1}")
+        faults = list(self.faults) or [NoFault()] * m
+        faults[thruster] = profile
+        return self.replace(faults=tuple(faults))
+
+    def to_dict(self) -> Dict[str, Any]:
+        d: Dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            d[f.name] = _lists(getattr(self, f.name))
+        d["faults"] = [p.to_dict() for p in self.faults]
+        d["seed"] = int(self.seed)
+        return d
+
+    def to_json(self) -> str:
+        """The JSON the Rust core reads."""
+        return json.dumps(self.to_dict(), allow_nan=True)
+
+    def validate(self) -> "Scenario":
+        """Raise ParameterError/ScenarioError if the core would reject it; return self."""
+        _core.validate_scenario(self.to_json())
+        return self
+
+    @classmethod
+    def from_dict(cls, d: Dict[str, Any]) -> "Scenario":
+        """Build from the dict form (``to_dict``, JSON or TOML). A key ``base`` names a paper
+        scenario to start from; the other keys override its fields (tables are merged)."""
+        d = dict(d)
+        base_name = d.pop("base", None)
+        if base_name is not None:
+            from .paper import paper_scenario
+
+            base = paper_scenario(str(base_name)).to_dict()
+            d = _merge(base, d)
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise _core.ScenarioError(
+                f"could not read scenario: unknown field(s) {sorted(unknown)}; "
+                f"expected some of {sorted(known)}")
+        for req in ("vehicle", "thrusters", "controller", "trajectory", "eta0"):
+            if req not in d:
+                raise _core.ScenarioError(f"could not read scenario: missing field `{req}`")
+        kw = dict(d)
+        kw.setdefault("name", "scenario")
+        kw["vehicle"] = _build(d["vehicle"], _VEHICLES, "vehicle")
+        kw["thrusters"] = _thrusters_from(d["thrusters"])
+        kw["controller"] = _build(d["controller"], _CONTROLLERS, "controller")
+        kw["trajectory"] = _build(d["trajectory"], _TRAJECTORIES, "trajectory")
+        if "current" in d:
+            cur = dict(d["current"])
+            cur.pop("kind", None)
+            kw["current"] = Current(**cur)
+        if "faults" in d:
+            kw["faults"] = _faults_from(d["faults"], kw["thrusters"].count)
+        return cls(**kw)
+
+    @classmethod
+    def from_json(cls, text: str) -> "Scenario":
+        return cls.from_dict(json.loads(text))
+
+    @classmethod
+    def from_toml(cls, path: Union[str, Path]) -> "Scenario":
+        """Read a scenario from a TOML file (same structure as ``to_dict``; ``base = "name"``
+        starts from a paper scenario; faults as ``[[faults]]`` tables with a ``thruster``
+        index or a full list)."""
+        try:
+            import tomllib  # type: ignore[import-not-found]
+        except ModuleNotFoundError:  # Python < 3.11
+            import tomli as tomllib  # type: ignore[no-redef]
+        text = Path(path).read_text(encoding="utf-8")
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise _core.ScenarioError(f"could not read scenario {path}: {e}") from None
+        return cls.from_dict(data)
+
+    def to_toml(self) -> str:
+        """The scenario as TOML text (readable by ``from_toml``)."""
+        return _to_toml(self.to_dict())
+
+
+def _merge(base: Dict[str, Any], over: Dict[str, Any]) -> Dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            if "kind" in v and v["kind"] != out[k].get("kind"):
+                out[k] = v
+            else:
+                out[k] = _merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+_VEHICLES = {"fossen6": Fossen6Vehicle, "yaw1": YawVehicle}
+_CONTROLLERS = {"backstepping": Backstepping, "rpf": RegionPotential,
+                "computed_torque": ComputedTorque}
+_TRAJECTORIES = {c.KIND: c for c in (Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled)}
+
+
+def _build(d: Any, table: Dict[str, type], what: str) -> Any:
+    if dataclasses.is_dataclass(d):
+        return d
+    if not isinstance(d, dict) or "kind" not in d:
+        raise _core.ScenarioError(
+            f"could not read scenario: `{what}` must be a table with a `kind` "
+            f"(one of {sorted(table)})")
+    d = dict(d)
+    kind = d.pop("kind")
+    preset = d.pop("preset", None)
+    if kind not in table:
+        raise _core.ScenarioError(
+            f"could not read scenario: `{what}.kind` = {kind!r}: expected one of {sorted(table)}")
+    cls = table[kind]
+    if preset is not None:
+        if not hasattr(cls, str(preset)):
+            raise _core.ScenarioError(f"could not read scenario: `{what}.preset` = {preset!r}")
+        return getattr(cls, str(preset))().replace(**d)
+    try:
+        return cls(**d)
+    except TypeError as e:
+        raise _core.ScenarioError(f"could not read scenario: `{what}`: {e}") from None
+
+
+def _thrusters_from(d: Any) -> Thrusters:
+    if isinstance(d, Thrusters):
+        return d
+    d = dict(d)
+    preset = d.pop("preset", None)
+    if preset is not None:
+        base = Thrusters.preset(str(preset))
+        return base.replace(**d) if d else base
+    try:
+        return Thrusters(**d)
+    except TypeError as e:
+        raise _core.ScenarioError(f"could not read scenario: `thrusters`: {e}") from None
+
+
+def _faults_from(lst: Any, m: int) -> Tuple[FaultProfile, ...]:
+    if not lst:
+        return ()
+    items = list(lst)
+    if all(isinstance(x, dict) and "thruster" in x for x in items):
+        out: List[FaultProfile] = [NoFault()] * m
+        for x in items:
+            x = dict(x)
+            i = int(x.pop("thruster"))
+            if not 0 <= i < m:
+                raise _core.ParameterError(
+                    f"invalid parameter `faults.thruster` = {i}: expected an index in 0..{m - 1}")
+            out[i] = fault_from_dict(x)
+        return tuple(out)
+    return tuple(x if isinstance(x, FaultProfile) else fault_from_dict(x) for x in items)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        if isinstance(v, float) and not math.isfinite(v):
+            return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v)} to TOML")
+
+
+def _to_toml(d: Dict[str, Any]) -> str:
+    lines: List[str] = []
+    tables: List[Tuple[str, Dict[str, Any]]] = []
+    arrays: List[Tuple[str, List[Dict[str, Any]]]] = []
+    for k, v in d.items():
+        if isinstance(v, dict):
+            tables.append((k, v))
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            arrays.append((k, v))
+        elif isinstance(v, list) and not v:
+            lines.append(f"{k} = []")
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for k, t in tables:
+        lines.append(f"\n[{k}]")
+        lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in t.items())
+    for k, arr in arrays:
+        for i, t in enumerate(arr):
+            lines.append(f"\n[[{k}]]")
+            lines.append(f"thruster = {i}")
+            lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in t.items())
+    return "\n".join(lines) + "\n"
+
+
+def scenario_from(obj: Union[Scenario, str, Path, Dict[str, Any]]) -> Scenario:
+    """A Scenario from a Scenario, a paper scenario name, a TOML/JSON path or a dict."""
+    if isinstance(obj, Scenario):
+        return obj
+    if isinstance(obj, dict):
+        return Scenario.from_dict(obj)
+    p = Path(str(obj))
+    if p.suffix.lower() == ".toml" and p.exists():
+        return Scenario.from_toml(p)
+    if p.suffix.lower() == ".json" and p.exists():
+        return Scenario.from_json(p.read_text(encoding="utf-8"))
+    from .paper import paper_scenario
+
+    return paper_scenario(str(obj))
+
+
+__all__ = [
+    "Backstepping", "ComputedTorque", "Constant", "Controller", "Current", "Ellipse",
+    "FigureEight", "Fossen6Vehicle", "RegionPotential", "Sampled", "Scenario", "Thrusters",
+    "Trajectory", "Vehicle", "YawExp", "YawTwoStep", "YawVehicle", "presets", "scenario_from",
+]
+_ = Optional
