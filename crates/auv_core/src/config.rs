@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 /// A vehicle model.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[allow(clippy::large_enum_variant)] // parsed once per scenario, never in a loop
 pub enum VehicleConfig {
     /// 6-DOF Fossen model (Eq. 1).
     Fossen6(Fossen6Params),

@@ -190,7 +190,7 @@ pub fn closed_loop_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
 fn first_bad<const N: usize>(x: &SVector<f64, N>, bound: f64) -> Option<(usize, f64)> {
     x.iter()
         .enumerate()
-        .find(|(_, v)| !(v.abs() <= bound))
+        .find(|(_, v)| v.is_nan() || v.abs() > bound)
         .map(|(i, v)| (i, *v))
 }
 
@@ -424,7 +424,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                     value: e,
                 });
             }
-            if !(v.abs() <= l.max_velocity) {
+            if v.is_nan() || v.abs() > l.max_velocity {
                 return Some(Status::Diverged {
                     t,
                     quantity: format!("nu[{i}] (body velocity)"),
@@ -497,7 +497,7 @@ pub fn open_loop<const N: usize, const M: usize, V: Vehicle<N>>(
     dt: f64,
     substeps: usize,
 ) -> Result<(Log, PlantState<N>, Status)> {
-    if u_cmd.len() % M != 0 {
+    if !u_cmd.len().is_multiple_of(M) {
         return Err(AuvError::invalid(
             "u_cmd",
             format!("{} values", u_cmd.len()),

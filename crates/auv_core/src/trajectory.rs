@@ -120,7 +120,7 @@ impl Trajectory {
                 ));
             }
             for (i, w) in t.windows(2).enumerate() {
-                if !(w[1] > w[0]) {
+                if w[1].is_nan() || w[1] <= w[0] {
                     return Err(AuvError::invalid(
                         format!("trajectory.t[{}]", i + 1),
                         w[1],

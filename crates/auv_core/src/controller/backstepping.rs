@@ -22,14 +22,19 @@ use serde::{Deserialize, Serialize};
 pub enum FaultCompensation {
     /// Eq. 19c/20d as printed: ρ̂3 ⊙ sgn(z2) scaled by φ = ‖[·]‖, the norm of the whole
     /// earth-frame wrench, and ρ̂̇3 = Γ3 M̂_η⁻¹ (kP2 + P1) φ.
-    #[default]
     Literal,
-    /// The documented fix (see `docs/divergence.md`): the compensation acts along the
-    /// model-based wrench itself. u2 = −B⁺ J^T (ρ̂3 ⊙ w) with w = J^{-T} τ_b, the earth-frame
-    /// bracket; since a thruster loss of fraction L removes at most L of the delivered wrench,
-    /// ρ3 = L/(1−L) multiplies the wrench, not its norm along sgn(z2). The adaptive law is
-    /// ρ̂̇3 = Γ3 ((kP2 + P1) ⊙ |w| ⊙ sgn(z2)·sgn(w))₊ − σ3 ρ̂3, projected onto [0, ρ3_max].
-    Projected,
+    /// The documented fix (docs/divergence.md). The wrench a loss of effectiveness removes is
+    /// B K u, so per DOF it is bounded by L φ_i with φ_i = Σ_j |B_ij| |u_j(t−T)| (body frame,
+    /// the units of DOF i, bounded by the thruster limits, so it cannot grow with α̇), mapped
+    /// to the earth frame by |J^{-T}|. The direction sgn_ε2(z2) (slope π²/(4ε2) at z2 = 0)
+    /// is replaced by ψ(z2) = sign(z2) tanh(max(0, |z2| − ε2)/σ): zero inside ε2, saturated
+    /// before ε2 + 2σ: u2 = −B⁺ J^T (ρ̂3 ⊙ φ_η ⊙ ψ(z2)). Adaptive law with a dead zone of
+    /// ε2 + σ/2 (so that ρ̂3 stops growing once the compensation holds z2 inside ε2 + σ/2, where
+    /// Eq. 15's margin σ still brings z1 into ε1) and a bounded drive:
+    /// ρ̂̇3_i = Γ3_i tanh(max(0, |z2_i| − ε2_i − σ_i/2)/σ_i) φ_η,i (M̂_η⁻¹)_ii − σ3 ρ̂3_i,
+    /// projected onto [0, ρ3_max] (ρ3 = L/(1−L); 1 allows L ≤ 0.5).
+    #[default]
+    AppliedBound,
     /// No fault compensation (u2 = 0, Γ3 unused).
     Off,
 }
@@ -73,10 +78,10 @@ pub struct BacksteppingSettings {
     /// Form of u2 and Eq. 20d.
     #[serde(default)]
     pub fault_compensation: FaultCompensation,
-    /// Upper bound of ρ̂3 for [`FaultCompensation::Projected`] (ρ3 = L/(1−L); 1 allows L ≤ 0.5).
+    /// Upper bound of ρ̂3 for [`FaultCompensation::AppliedBound`] (ρ3 = L/(1−L); 1 allows L ≤ 0.5).
     #[serde(default = "d_rho3_max")]
     pub rho3_max: f64,
-    /// Leakage σ3 (1/s) of ρ̂3 for [`FaultCompensation::Projected`].
+    /// Leakage σ3 (1/s) of ρ̂3 for [`FaultCompensation::AppliedBound`].
     #[serde(default = "d_leak")]
     pub rho3_leak: f64,
 }
@@ -173,12 +178,28 @@ pub struct Backstepping<const N: usize, const M: usize, V: Vehicle<N>> {
     started: bool,
 }
 
+/// Per-step quantities the law is evaluated with (twice when Eq. 24 is on).
+struct Terms<const N: usize> {
+    /// ψ(z2) of AppliedBound.
+    psi: SVector<f64, N>,
+    /// sgn_ε2(z2).
+    s2: SVector<f64, N>,
+    /// P1(z2).
+    p1z2: SVector<f64, N>,
+    /// Earth-frame bound of the wrench a thruster loss can remove (AppliedBound).
+    phi_eta: SVector<f64, N>,
+    j: SMatrix<f64, N, N>,
+    j_inv: SMatrix<f64, N, N>,
+    j_dot_nu: SVector<f64, N>,
+    /// Ĉ_RB(ν)ν + Ĉ_A(ν)ν + D̂(ν)ν + ĝ(η).
+    n_hat: SVector<f64, N>,
+    eta_dot_norm: f64,
+}
+
 /// Intermediate quantities of one evaluation of the law.
 struct Law<const N: usize, const M: usize> {
     u: SVector<f64, M>,
     phi: f64,
-    /// J^{-T} τ_b, the earth-frame bracket of Eq. 19a.
-    w: SVector<f64, N>,
 }
 
 impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
@@ -217,21 +238,20 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
     }
 
     /// Eq. 19a–c for a given α̇ (through η̈_R): returns u = u0 + u1 + u2 and φ.
-    #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn law(
-        &self,
-        alpha_dot: &SVector<f64, N>,
-        z2: &SVector<f64, N>,
-        s2: &SVector<f64, N>,
-        p1z2: &SVector<f64, N>,
-        j: &SMatrix<f64, N, N>,
-        j_inv: &SMatrix<f64, N, N>,
-        j_dot_nu: &SVector<f64, N>,
-        n_hat: &SVector<f64, N>,
-        eta_dot_norm: f64,
-    ) -> Law<N, M> {
-        let _ = z2;
+    fn law(&self, alpha_dot: &SVector<f64, N>, tm: &Terms<N>) -> Law<N, M> {
+        let Terms {
+            psi,
+            s2,
+            p1z2,
+            phi_eta,
+            j,
+            j_inv,
+            j_dot_nu,
+            n_hat,
+            eta_dot_norm,
+        } = tm;
+        let eta_dot_norm = *eta_dot_norm;
         let st = &self.settings;
         let b_pinv = &self.thrusters.b_pinv;
         let m_hat = self.nominal.mass();
@@ -251,13 +271,14 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
             FaultCompensation::Literal => {
                 -(b_pinv * (j.transpose() * r[3].component_mul(s2))) * phi
             }
-            FaultCompensation::Projected => -(b_pinv * (j.transpose() * r[3].component_mul(&w))),
+            FaultCompensation::AppliedBound => {
+                -(b_pinv * (j.transpose() * r[3].component_mul(phi_eta).component_mul(psi)))
+            }
             FaultCompensation::Off => SVector::zeros(),
         };
         Law {
             u: u0 + u1 + u2,
             phi,
-            w,
         }
     }
 }
@@ -313,20 +334,40 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             p1z2[i] = p1;
             g[i] = k * p2 + p1;
         }
+        // AppliedBound: direction ψ(z2), adaptation drive with the ε2 + σ/2 dead zone, and the
+        // per-DOF bound of the wrench a loss of effectiveness can remove
+        let mut psi = SVector::<f64, N>::zeros();
+        let mut g_adapt = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            let d = z2[i].abs() - self.eps2[i];
+            let sig = self.sigma[i].max(1e-6);
+            psi[i] = z2[i].signum() * (d.max(0.0) / sig).tanh();
+            g_adapt[i] = ((d - 0.5 * sig).max(0.0) / sig).tanh();
+        }
+        let phi_eta = if st.fault_compensation == FaultCompensation::AppliedBound {
+            let b = &self.thrusters.b;
+            let phi_b = SVector::<f64, N>::from_fn(|i, _| {
+                (0..M).map(|jj| b[(i, jj)].abs() * u_prev[jj].abs()).sum()
+            });
+            j_inv.transpose().abs() * phi_b
+        } else {
+            SVector::zeros()
+        };
+        let terms = Terms {
+            psi,
+            s2,
+            p1z2,
+            phi_eta,
+            j,
+            j_inv,
+            j_dot_nu,
+            n_hat,
+            eta_dot_norm,
+        };
         // Eq. 9 with the raw η_d, then α̇ = df/dt + η̈_R
         let eta_r_ddot = self.reference.accel(eta_d);
         let fz = fp.component_mul(&z1_dot);
-        let law_star = self.law(
-            &(fz + eta_r_ddot),
-            &z2,
-            &s2,
-            &p1z2,
-            &j,
-            &j_inv,
-            &j_dot_nu,
-            &n_hat,
-            eta_dot_norm,
-        );
+        let law_star = self.law(&(fz + eta_r_ddot), &terms);
         let u_star = law_star.u;
         // Eq. 22: the single constraint window from the previous applied thrust
         let (lo, hi) = self.thrusters.limits.window(u_prev, self.dt);
@@ -336,17 +377,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             let shift_acc = j * (self.minv_b * (u_clip - u_star));
             let wn2 = st.omega_n * st.omega_n;
             let eta_d_adj = eta_d + shift_acc / wn2;
-            let law = self.law(
-                &(fz + eta_r_ddot + shift_acc),
-                &z2,
-                &s2,
-                &p1z2,
-                &j,
-                &j_inv,
-                &j_dot_nu,
-                &n_hat,
-                eta_dot_norm,
-            );
+            let law = self.law(&(fz + eta_r_ddot + shift_acc), &terms);
             (law, eta_d_adj)
         } else {
             (law_star, *eta_d)
@@ -373,12 +404,10 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
                 let minv_eta_g = j * (self.nominal.mass_inv() * (j.transpose() * g));
                 self.rho_hat[3] += gm[3].component_mul(&minv_eta_g) * (dt * law_final.phi);
             }
-            FaultCompensation::Projected => {
-                let w = &law_final.w;
+            FaultCompensation::AppliedBound => {
+                let m_eta_inv = j * (self.nominal.mass_inv() * j.transpose());
                 for i in 0..N {
-                    // grows only when the error lies along the wrench the thrusters fail to give
-                    let drive =
-                        (g[i] * w[i].abs() * (s2[i] * w[i].signum())).max(0.0) / w.norm().max(1.0);
+                    let drive = g_adapt[i] * phi_eta[i] * m_eta_inv[(i, i)];
                     let r = self.rho_hat[3][i]
                         + dt * (gm[3][i] * drive - st.rho3_leak * self.rho_hat[3][i]);
                     self.rho_hat[3][i] = r.clamp(0.0, st.rho3_max);
