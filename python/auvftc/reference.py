@@ -803,6 +803,15 @@ class BacksteppingController:
             raise ValueError("Gamma: expected 4 diagonals (Gamma0..Gamma3)")
         self.Gamma = [_vec(g, n, f"Gamma[{i}]") for i, g in enumerate(gam)]
         self.adjust = bool(s.get("adjust", True))
+        # "literal": Eq. 19c/20d as printed; "applied_bound": the documented fix
+        # (docs/divergence.md); "off": no fault compensation
+        self.fault_compensation = str(s.get("fault_compensation", "applied_bound"))
+        if self.fault_compensation not in ("literal", "applied_bound", "off"):
+            raise ValueError(f"fault_compensation: unknown {self.fault_compensation!r}")
+        self.rho3_max = float(s.get("rho3_max", 1.0))
+        self.rho3_leak = float(s.get("rho3_leak", 0.0))
+        self._psi = np.zeros(n)
+        self._phi_eta = np.zeros(n)
 
         self.Mhat = nominal.mass_matrix()
         self.Minv_hat = np.linalg.inv(self.Mhat)
@@ -846,7 +855,12 @@ class BacksteppingController:
         speed = float(np.linalg.norm(eta_dot))
         rho0, rho1, rho2, rho3 = self.rho
         u1 = -self.B_pinv @ (self.Mhat @ (Jinv @ ((rho0 + rho1 * speed + rho2 * speed**2) * s2)))
-        u2 = -(self.B_pinv @ (Jm.T @ (rho3 * s2))) * phi
+        if self.fault_compensation == "literal":
+            u2 = -(self.B_pinv @ (Jm.T @ (rho3 * s2))) * phi
+        elif self.fault_compensation == "applied_bound":
+            u2 = -(self.B_pinv @ (Jm.T @ (rho3 * self._phi_eta * self._psi)))
+        else:
+            u2 = np.zeros(self.m)
         parts = {"u0": u0, "u1": u1, "u2": u2, "tau_b": tau_b, "alpha_dot": alpha_dot}
         return u0 + u1 + u2, phi, parts
 
@@ -886,6 +900,14 @@ class BacksteppingController:
         fp = -c1 * (Ap * s1 + A * s1p) - es * s1p
         alpha = f + self.eta_R_dot
         z2 = eta_dot - alpha
+
+        # fix "applied_bound": direction psi(z2) and the bound of the wrench a thruster loss can
+        # remove, phi_i = sum_j |B_ij| |u_prev_j| (body) mapped by |J^-T|
+        d2 = np.abs(z2) - self.eps2
+        sig = np.maximum(self.sigma, 1e-6)
+        self._psi = np.sign(z2) * np.tanh(np.maximum(d2, 0.0) / sig)
+        adapt_drive = np.tanh(np.maximum(d2 - 0.5 * sig, 0.0) / sig)
+        self._phi_eta = np.abs(nom.J_inv(eta).T) @ (np.abs(self.B) @ np.abs(u_prev))
 
         # 3. reference acceleration (Eq. 9, raw eta_d)
         eta_R_ddot = w2 * (eta_d - self.eta_R) - 2.0 * self.xi * self.omega_n * self.eta_R_dot
@@ -936,7 +958,12 @@ class BacksteppingController:
         new_rho[0] = self.rho[0] + dt * g0 * G
         new_rho[1] = self.rho[1] + dt * g1 * G * speed
         new_rho[2] = self.rho[2] + dt * g2 * G * speed**2
-        new_rho[3] = self.rho[3] + dt * g3 * (minv_eta @ G) * phi
+        if self.fault_compensation == "literal":
+            new_rho[3] = self.rho[3] + dt * g3 * (minv_eta @ G) * phi
+        elif self.fault_compensation == "applied_bound":
+            drive = adapt_drive * self._phi_eta * np.diag(minv_eta)
+            r3 = self.rho[3] + dt * (g3 * drive - self.rho3_leak * self.rho[3])
+            new_rho[3] = np.clip(r3, 0.0, self.rho3_max)
         self.rho = new_rho
 
         # 9. reference model (Eq. 9), one RK4 step with eta_d_adj held

@@ -128,13 +128,47 @@ pub struct ScenarioConfig {
     pub t_transient: f64,
 }
 
-/// Parse a scenario from JSON; errors name the field path.
+/// Parse a scenario from JSON; errors name the field path (into the tagged vehicle and
+/// controller tables too).
 pub fn parse_scenario(json: &str) -> Result<ScenarioConfig> {
-    let de = &mut serde_json::Deserializer::from_str(json);
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    let v: serde_json::Value =
+        serde_json::from_str(json).map_err(|e| AuvError::Parse(format!("not valid JSON: {e}")))?;
+    serde_path_to_error::deserialize::<_, ScenarioConfig>(&v).map_err(|e| {
         let path = e.path().to_string();
-        AuvError::Parse(format!("at `{path}`: {}", e.into_inner()))
+        let inner = e.into_inner().to_string();
+        refine_error(&v, &path).unwrap_or_else(|| AuvError::Parse(format!("at `{path}`: {inner}")))
     })
+}
+
+/// serde loses the path inside internally tagged enums: parse the variant's table alone.
+fn refine_error(v: &serde_json::Value, path: &str) -> Option<AuvError> {
+    fn inner<T: serde::de::DeserializeOwned>(
+        field: &str,
+        table: &serde_json::Value,
+    ) -> Option<AuvError> {
+        let mut t = table.clone();
+        t.as_object_mut()?.remove("kind");
+        match serde_path_to_error::deserialize::<_, T>(&t) {
+            Ok(_) => None,
+            Err(e) => {
+                let p = e.path().to_string();
+                Some(AuvError::Parse(format!(
+                    "at `{field}.{p}`: {}",
+                    e.into_inner()
+                )))
+            }
+        }
+    }
+    let table = v.get(path)?;
+    let kind = table.get("kind")?.as_str()?;
+    match (path, kind) {
+        ("controller", "backstepping") => inner::<BacksteppingSettings>(path, table),
+        ("controller", "rpf") => inner::<RpfSettings>(path, table),
+        ("controller", "computed_torque") => inner::<ComputedTorqueSettings>(path, table),
+        ("vehicle", "fossen6") => inner::<Fossen6Params>(path, table),
+        ("vehicle", "yaw1") => inner::<Yaw1Params>(path, table),
+        _ => None,
+    }
 }
 
 /// A simulation ready to run, of one of the supported sizes.

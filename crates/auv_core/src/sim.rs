@@ -100,6 +100,11 @@ impl Log {
     }
     #[inline]
     fn put(&mut self, col: usize, x: &[f64]) {
+        debug_assert!(
+            x.len() <= self.columns[col].1,
+            "column {}",
+            self.columns[col].0
+        );
         self.columns[col].2.extend_from_slice(x);
     }
     /// The data of a column by name.
@@ -176,6 +181,7 @@ pub fn closed_loop_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
         ("z1", n),
         ("z2", n),
         ("alpha", n),
+        ("alpha_dot", n),
         ("u_cmd", m),
         ("u", m),
         ("u_applied", m),
@@ -295,16 +301,17 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 log.put(6, out.z1.as_slice());
                 log.put(7, out.z2.as_slice());
                 log.put(8, out.alpha.as_slice());
-                log.put(9, out.u_star.as_slice());
-                log.put(10, out.u.as_slice());
-                log.put(11, applied.as_slice());
-                log.put(12, tau.as_slice());
+                log.put(9, out.alpha_dot.as_slice());
+                log.put(10, out.u_star.as_slice());
+                log.put(11, out.u.as_slice());
+                log.put(12, applied.as_slice());
+                log.put(13, tau.as_slice());
                 for r in &out.rho_hat {
-                    log.put(13, r.as_slice());
+                    log.put(14, r.as_slice());
                 }
-                log.put(14, kdiag.as_slice());
-                log.put(15, vc.as_slice());
-                log.put(16, &[out.phi]);
+                log.put(15, kdiag.as_slice());
+                log.put(16, vc.as_slice());
+                log.put(17, &[out.phi]);
                 log.len += 1;
             }
             steps = k + 1;
@@ -403,11 +410,11 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 log.put(i, c);
             }
             for r in &out.rho_hat {
-                log.put(13, r.as_slice());
+                log.put(14, r.as_slice());
             }
-            log.put(14, &[0.0; M]);
-            log.put(15, &[0.0; 3]);
-            log.put(16, &[out.phi]);
+            log.put(15, &[0.0; M]);
+            log.put(16, &[0.0; 3]);
+            log.put(17, &[out.phi]);
             log.len += 1;
         }
         Ok(log)

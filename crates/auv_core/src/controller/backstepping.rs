@@ -372,11 +372,13 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         // Eq. 22: the single constraint window from the previous applied thrust
         let (lo, hi) = self.thrusters.limits.window(u_prev, self.dt);
         let u_clip = u_star.zip_zip_map(&lo, &hi, |x, l, h| x.max(l).min(h));
+        let mut alpha_dot = fz + eta_r_ddot;
         let (law_final, eta_d_adj) = if st.adjust {
             // Eq. 24: η'_d = η_d + (ω_n² J^T M̂_η)⁻¹ B u*(δ(u*) − 1) = η_d + J M̂⁻¹ B (clip(u*) − u*) / ω_n²
             let shift_acc = j * (self.minv_b * (u_clip - u_star));
             let wn2 = st.omega_n * st.omega_n;
             let eta_d_adj = eta_d + shift_acc / wn2;
+            alpha_dot += shift_acc;
             let law = self.law(&(fz + eta_r_ddot + shift_acc), &terms);
             (law, eta_d_adj)
         } else {
@@ -388,6 +390,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         out.z1 = z1;
         out.z2 = z2;
         out.alpha = alpha;
+        out.alpha_dot = alpha_dot;
         out.eta_r = eta_r;
         out.eta_d_adj = eta_d_adj;
         out.rho_hat = self.rho_hat;

@@ -25,6 +25,9 @@ pub struct ControlOutput<const N: usize, const M: usize> {
     pub z2: SVector<f64, N>,
     /// α (Eq. 15); the reference velocity η̇_r for the comparison controller.
     pub alpha: SVector<f64, N>,
+    /// α̇ = df(z1)/dt + η̈_R, analytic (with the Eq. 24 shift when it is on); zeros for
+    /// controllers without it.
+    pub alpha_dot: SVector<f64, N>,
     /// η_R used this step (Eq. 9); η_d for controllers without reference model.
     pub eta_r: SVector<f64, N>,
     /// η'_d fed to the reference model (Eq. 24), η_d if the adjustment is off.
@@ -43,6 +46,7 @@ impl<const N: usize, const M: usize> Default for ControlOutput<N, M> {
             z1: SVector::zeros(),
             z2: SVector::zeros(),
             alpha: SVector::zeros(),
+            alpha_dot: SVector::zeros(),
             eta_r: SVector::zeros(),
             eta_d_adj: SVector::zeros(),
             rho_hat: [SVector::zeros(); 4],
