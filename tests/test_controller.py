@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import ref_limits, ref_plant, ref_settings, ref_trajectory
 
 import auvftc
 from auvftc import _core
 from auvftc import reference as ref
+from conftest import ref_limits, ref_plant, ref_settings, ref_trajectory
 
 TABLE_RUNS = ["ellipse-case1", "ellipse-case2", "ellipse-case3", "ellipse-case2-small",
               "eight-case2", "eight-case2-small"]

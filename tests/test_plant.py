@@ -7,11 +7,11 @@ import math
 
 import numpy as np
 import pytest
-from conftest import ref_limits, ref_plant
 
 import auvftc
 from auvftc import _core
 from auvftc import reference as ref
+from conftest import ref_limits, ref_plant
 
 
 def open_loop_config(**kw):

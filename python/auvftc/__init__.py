@@ -9,15 +9,35 @@ rad), nu = [u, v, w, p, q, r] in the body frame (m/s, rad/s), thrust in N, time 
 """
 
 from . import _core
-from ._core import (InternalError, ParameterError, ScenarioError, SingularityError,
-                    UnsupportedError)
-from .faults import (ConstantLoss, Eq26, Eq27, FaultProfile, Intermittent, NoFault, Stuck,
-                     TotalFailure)
+from ._core import InternalError, ParameterError, ScenarioError, SingularityError, UnsupportedError
+from .faults import (
+    ConstantLoss,
+    Eq26,
+    Eq27,
+    FaultProfile,
+    Intermittent,
+    NoFault,
+    Stuck,
+    TotalFailure,
+)
 from .paper import PAPER_MAX_ABS_Z1, PAPER_SCENARIOS, paper_scenario
 from .results import Result, simulate
-from .scenario import (Backstepping, ComputedTorque, Constant, Current, Ellipse, FigureEight,
-                       Fossen6Vehicle, RegionPotential, Sampled, Scenario, Thrusters, YawExp,
-                       YawTwoStep, YawVehicle)
+from .scenario import (
+    Backstepping,
+    ComputedTorque,
+    Constant,
+    Current,
+    Ellipse,
+    FigureEight,
+    Fossen6Vehicle,
+    RegionPotential,
+    Sampled,
+    Scenario,
+    Thrusters,
+    YawExp,
+    YawTwoStep,
+    YawVehicle,
+)
 
 __version__ = _core.__version__
 

@@ -17,9 +17,20 @@ import math
 from typing import Callable, Dict, List, Optional
 
 from .faults import Eq26, Eq27, NoFault, TotalFailure
-from .scenario import (Backstepping, ComputedTorque, Current, Ellipse, FigureEight,
-                       Fossen6Vehicle, RegionPotential, Scenario, Thrusters, YawExp, YawTwoStep,
-                       YawVehicle)
+from .scenario import (
+    Backstepping,
+    ComputedTorque,
+    Current,
+    Ellipse,
+    FigureEight,
+    Fossen6Vehicle,
+    RegionPotential,
+    Scenario,
+    Thrusters,
+    YawExp,
+    YawTwoStep,
+    YawVehicle,
+)
 
 PI = math.pi
 ETA0_ODIN = (0.4, 0.4, -0.4, PI / 18, PI / 18, PI / 9)

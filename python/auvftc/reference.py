@@ -1,4 +1,4 @@
-"""Plain numpy reference ("oracle") of the AUV plant and the backstepping region-tracking controller.
+"""Plain numpy reference ("oracle") of the AUV plant and the backstepping controller.
 
 This module is deliberately simple, readable and slow. It implements the same equations as the
 Rust core (``crates/auv_core``) so the tests can compare the two, and it is the baseline of the

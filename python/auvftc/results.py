@@ -80,7 +80,7 @@ class Result:
         return path
 
     @classmethod
-    def load(cls, path: Union[str, Path]) -> "Result":
+    def load(cls, path: Union[str, Path]) -> Result:
         """Read a result written by ``save``."""
         with np.load(Path(path), allow_pickle=False) as z:
             meta = json.loads(str(z["__meta__"]))

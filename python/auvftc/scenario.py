@@ -16,7 +16,7 @@ import dataclasses
 import json
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
@@ -25,7 +25,7 @@ from . import _core
 Vec = Tuple[float, ...]
 
 
-@lru_cache(maxsize=None)
+@cache
 def presets() -> Dict[str, Any]:
     """The core's presets: vehicles, thruster sets, the paper's controller settings, current."""
     return json.loads(_core.presets_json())
@@ -105,11 +105,11 @@ class Fossen6Vehicle(_Data):
     n_dof = 6
 
     @classmethod
-    def odin(cls) -> "Fossen6Vehicle":
+    def odin(cls) -> Fossen6Vehicle:
         """The ODIN-like preset (m = 125 kg sphere of radius 0.31 m, B = W + 10 N)."""
         return cls()
 
-    def scaled(self, factor: float) -> "Fossen6Vehicle":
+    def scaled(self, factor: float) -> Fossen6Vehicle:
         """Every inertial, damping and restoring parameter multiplied by `factor`."""
         f = float(factor)
         return self.replace(
@@ -139,11 +139,11 @@ class YawVehicle(_Data):
     n_dof = 1
 
     @classmethod
-    def beaver2(cls) -> "YawVehicle":
+    def beaver2(cls) -> YawVehicle:
         """Beaver 2's yaw model as identified by Zhang et al. (2015)."""
         return cls()
 
-    def scaled(self, factor: float) -> "YawVehicle":
+    def scaled(self, factor: float) -> YawVehicle:
         """Every parameter multiplied by `factor`."""
         f = float(factor)
         return self.replace(
@@ -173,22 +173,22 @@ class Thrusters(_Data):
     rate_max: Vec
 
     @classmethod
-    def preset(cls, name: str) -> "Thrusters":
+    def preset(cls, name: str) -> Thrusters:
         return cls(**presets()["thrusters"][name])
 
     @classmethod
-    def odin(cls) -> "Thrusters":
+    def odin(cls) -> Thrusters:
         """ODIN's 8 thrusters (B as printed in §5.1), +-200 N, +-100 N/s."""
         return cls.preset("odin")
 
     @classmethod
-    def beaver2(cls) -> "Thrusters":
+    def beaver2(cls) -> Thrusters:
         """Beaver 2's two yaw thrusters, B = [-0.74, 0.74], +-30 N; rate +-60 N/s (not given in
         the paper; our assumption)."""
         return cls.preset("beaver2")
 
     @classmethod
-    def symmetric(cls, b: Sequence[Sequence[float]], amplitude: float, rate: float) -> "Thrusters":
+    def symmetric(cls, b: Sequence[Sequence[float]], amplitude: float, rate: float) -> Thrusters:
         """Equal limits +-amplitude (N), +-rate (N/s) on every thruster."""
         m = len(b[0])
         return cls(b=b, u_min=[-amplitude] * m, u_max=[amplitude] * m, rate_min=[-rate] * m,
@@ -198,7 +198,7 @@ class Thrusters(_Data):
     def count(self) -> int:
         return len(self.b[0])
 
-    def with_limits(self, amplitude: float, rate: float) -> "Thrusters":
+    def with_limits(self, amplitude: float, rate: float) -> Thrusters:
         """The same B with symmetric limits."""
         return Thrusters.symmetric(self.b, amplitude, rate)
 
@@ -223,12 +223,12 @@ class Current(_Data):
     v0: float = 0.0
 
     @classmethod
-    def none(cls) -> "Current":
+    def none(cls) -> Current:
         """No current."""
         return cls(enabled=False)
 
     @classmethod
-    def paper(cls, onset: float = 0.0) -> "Current":
+    def paper(cls, onset: float = 0.0) -> Current:
         """The paper's current (mu = 3, w ~ N(-1.5, 1), beta ~ N(0, 50 deg^2)) from `onset`."""
         return cls(onset=onset)
 
@@ -270,12 +270,12 @@ class Backstepping(_Data):
     rho3_leak: float = field(default_factory=lambda: _ctrl("backstepping_odin", "rho3_leak"))
 
     @classmethod
-    def odin(cls) -> "Backstepping":
+    def odin(cls) -> Backstepping:
         """The paper's ODIN gains (§5.1)."""
         return cls()
 
     @classmethod
-    def beaver2(cls) -> "Backstepping":
+    def beaver2(cls) -> Backstepping:
         """The paper's Beaver 2 gains (§5.2): eps1 = 0.1, eps2 = 0.3, c1 = 2, c2 = 5, ..."""
         d = dict(presets()["controllers"]["backstepping_beaver2"])
         d.pop("kind")
@@ -322,7 +322,7 @@ class ComputedTorque(_Data):
     xi: float = 0.7
 
     @classmethod
-    def for_dof(cls, n: int, omega_c: float = 1.5) -> "ComputedTorque":
+    def for_dof(cls, n: int, omega_c: float = 1.5) -> ComputedTorque:
         """Critically damped error dynamics of bandwidth omega_c (rad/s) on n DOF."""
         return cls(kp=[omega_c**2] * n, kd=[2 * omega_c] * n)
 
@@ -456,7 +456,7 @@ class Scenario(_Data):
         """The region the metrics use."""
         return self.region or self.controller.region
 
-    def with_fault(self, thruster: int, profile: FaultProfile) -> "Scenario":
+    def with_fault(self, thruster: int, profile: FaultProfile) -> Scenario:
         """A copy with `profile` on thruster `thruster` (0-based)."""
         m = self.n_thrusters
         if not 0 <= thruster < m:
@@ -475,16 +475,19 @@ class Scenario(_Data):
         return d
 
     def to_json(self) -> str:
-        """The JSON the Rust core reads."""
-        return json.dumps(self.to_dict(), allow_nan=True)
+        """The JSON the Rust core reads. JSON has no NaN or infinity, so a non-finite number
+        is reported here, with its field path, as the core would report it."""
+        d = self.to_dict()
+        _check_finite_tree(d, "")
+        return json.dumps(d, allow_nan=False)
 
-    def validate(self) -> "Scenario":
+    def validate(self) -> Scenario:
         """Raise ParameterError/ScenarioError if the core would reject it; return self."""
         _core.validate_scenario(self.to_json())
         return self
 
     @classmethod
-    def from_dict(cls, d: Dict[str, Any]) -> "Scenario":
+    def from_dict(cls, d: Dict[str, Any]) -> Scenario:
         """Build from the dict form (``to_dict``, JSON or TOML). A key ``base`` names a paper
         scenario to start from; the other keys override its fields (tables are merged)."""
         d = dict(d)
@@ -518,11 +521,11 @@ class Scenario(_Data):
         return cls(**kw)
 
     @classmethod
-    def from_json(cls, text: str) -> "Scenario":
+    def from_json(cls, text: str) -> Scenario:
         return cls.from_dict(json.loads(text))
 
     @classmethod
-    def from_toml(cls, path: Union[str, Path]) -> "Scenario":
+    def from_toml(cls, path: Union[str, Path]) -> Scenario:
         """Read a scenario from a TOML file (same structure as ``to_dict``; ``base = "name"``
         starts from a paper scenario; faults as ``[[faults]]`` tables with a ``thruster``
         index or a full list)."""
@@ -540,6 +543,18 @@ class Scenario(_Data):
     def to_toml(self) -> str:
         """The scenario as TOML text (readable by ``from_toml``)."""
         return _to_toml(self.to_dict())
+
+
+def _check_finite_tree(x: Any, path: str) -> None:
+    if isinstance(x, float) and not math.isfinite(x):
+        raise _core.ParameterError(
+            f"invalid parameter `{path}` = {x}: expected a finite number")
+    if isinstance(x, dict):
+        for k, v in x.items():
+            _check_finite_tree(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(x, (list, tuple)):
+        for i, v in enumerate(x):
+            _check_finite_tree(v, f"{path}[{i}]")
 
 
 def _merge(base: Dict[str, Any], over: Dict[str, Any]) -> Dict[str, Any]:

@@ -391,7 +391,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             let up = SVector::<f64, M>::from_column_slice(&u_prev[k * M..(k + 1) * M]);
             let eta_d: SVector<f64, N> = self.trajectory.eval(t[k]);
             self.controller.step(t[k], &e, &v, &eta_d, &up, &mut out)?;
-            let cols: [&[f64]; 13] = [
+            let cols: [&[f64]; 14] = [
                 &[t[k]],
                 e.as_slice(),
                 v.as_slice(),
@@ -401,6 +401,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 out.z1.as_slice(),
                 out.z2.as_slice(),
                 out.alpha.as_slice(),
+                out.alpha_dot.as_slice(),
                 out.u_star.as_slice(),
                 out.u.as_slice(),
                 up.as_slice(),
