@@ -524,7 +524,9 @@ fn open_typed<const N: usize, const M: usize, V: Vehicle<N>>(
     }
     let nu0 = vec_or::<N>("nu0", &c.nu0, SVector::zeros())?;
     for (i, x) in u_cmd.iter().enumerate() {
-        check_finite(&format!("u_cmd[{}][{}]", i / M, i % M), *x)?;
+        if !x.is_finite() {
+            check_finite(&format!("u_cmd[{}][{}]", i / M, i % M), *x)?;
+        }
     }
     let mut cur = GaussMarkovCurrent::new(c.current.clone(), c.seed)?;
     let (log, x, st) = sim::open_loop(

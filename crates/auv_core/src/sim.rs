@@ -422,44 +422,49 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
     }
 
     fn check_state(&self, x: &PlantState<N>, t: f64) -> Option<Status> {
-        let l = &self.limits;
-        for i in 0..N {
-            let (e, v) = (x.eta[i], x.nu[i]);
-            if !e.is_finite() {
-                return Some(Status::Diverged {
-                    t,
-                    quantity: format!("eta[{i}]"),
-                    value: e,
-                });
-            }
-            if v.is_nan() || v.abs() > l.max_velocity {
-                return Some(Status::Diverged {
-                    t,
-                    quantity: format!("nu[{i}] (body velocity)"),
-                    value: v,
-                });
-            }
-        }
-        if N == 6 {
-            for i in 0..3 {
-                if x.eta[i].abs() > l.max_position {
-                    return Some(Status::Diverged {
-                        t,
-                        quantity: format!("eta[{i}] (position, m)"),
-                        value: x.eta[i],
-                    });
-                }
-            }
-            if x.eta[4].abs() > l.max_pitch {
-                return Some(Status::Diverged {
-                    t,
-                    quantity: "eta[4] (pitch theta near the Euler singularity at ±90°)".into(),
-                    value: x.eta[4],
-                });
-            }
-        }
-        None
+        check_state(&self.limits, x, t)
     }
+}
+
+/// The physical-range check after every step: finite state, speeds, position, and (6 DOF)
+/// pitch away from the Euler-angle singularity.
+fn check_state<const N: usize>(l: &DivergenceLimits, x: &PlantState<N>, t: f64) -> Option<Status> {
+    for i in 0..N {
+        let (e, v) = (x.eta[i], x.nu[i]);
+        if !e.is_finite() {
+            return Some(Status::Diverged {
+                t,
+                quantity: format!("eta[{i}]"),
+                value: e,
+            });
+        }
+        if v.is_nan() || v.abs() > l.max_velocity {
+            return Some(Status::Diverged {
+                t,
+                quantity: format!("nu[{i}] (body velocity)"),
+                value: v,
+            });
+        }
+    }
+    if N == 6 {
+        for i in 0..3 {
+            if x.eta[i].abs() > l.max_position {
+                return Some(Status::Diverged {
+                    t,
+                    quantity: format!("eta[{i}] (position, m)"),
+                    value: x.eta[i],
+                });
+            }
+        }
+        if x.eta[4].abs() > l.max_pitch {
+            return Some(Status::Diverged {
+                t,
+                quantity: "eta[4] (pitch theta near the Euler singularity at ±90°)".into(),
+                value: x.eta[4],
+            });
+        }
+    }
+    None
 }
 
 fn diverged_from_error<const N: usize>(t: f64, e: &AuvError, eta: &SVector<f64, N>) -> Status {
@@ -542,12 +547,8 @@ pub fn open_loop<const N: usize, const M: usize, V: Vehicle<N>>(
             }
         }
         prev = applied;
-        if let Some((i, v)) = first_bad(&x.eta, 1e12).or_else(|| first_bad(&x.nu, 1e6)) {
-            status = Status::Diverged {
-                t: t + dt,
-                quantity: format!("state[{i}]"),
-                value: v,
-            };
+        if let Some(s) = check_state(&DivergenceLimits::default(), &x, t + dt) {
+            status = s;
             break;
         }
     }

@@ -143,8 +143,8 @@ impl Trajectory {
         for k in 0..=steps {
             let t = k as f64 * dt;
             self.eval_into(t, &mut out);
-            for (i, x) in out.iter().enumerate() {
-                check_finite(&format!("trajectory(t={t:.3})[{i}]"), *x)?;
+            if let Some(i) = out.iter().position(|x| !x.is_finite()) {
+                check_finite(&format!("trajectory(t={t:.3})[{i}]"), out[i])?;
             }
         }
         Ok(())

@@ -276,6 +276,13 @@ fn replay_controller<'py>(
     log_dict(py, lg, n)
 }
 
+/// _panic_for_test(): panics inside the core's guard, so tests can check that a Rust panic
+/// reaches Python as `InternalError` rather than aborting the interpreter.
+#[pyfunction]
+fn _panic_for_test() -> PyResult<()> {
+    guarded(|| -> PyResult<()> { panic!("deliberate panic for the test suite") })
+}
+
 /// presets_json() -> str: the core's presets (vehicles, thrusters, controller settings).
 #[pyfunction]
 fn presets_json() -> String {
@@ -296,6 +303,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plant_derivative, m)?)?;
     m.add_function(wrap_pyfunction!(replay_controller, m)?)?;
     m.add_function(wrap_pyfunction!(presets_json, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     montecarlo::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -1,0 +1,306 @@
+"""Robustness (issue 6): bad input gets a clear exception, nothing crashes, diverging and
+interrupted runs stop with a status, files are written whole or not at all, runs reproduce."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import threading
+import time
+from typing import Any, Dict
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import auvftc
+from auvftc import _atomic, _core
+
+BASE = auvftc.paper_scenario("ellipse-case2").replace(t_final=1.0)
+YAW = auvftc.paper_scenario("beaver-yaw1-eq26").replace(t_final=1.0)
+N = auvftc.NoFault()
+
+
+def ctrl(**kw: Any) -> auvftc.Scenario:
+    return BASE.replace(controller=BASE.controller.replace(**kw))
+
+
+def veh(**kw: Any) -> auvftc.Scenario:
+    return BASE.replace(vehicle=BASE.vehicle.replace(**kw))
+
+
+def thr(**kw: Any) -> auvftc.Scenario:
+    return BASE.replace(thrusters=BASE.thrusters.replace(**kw))
+
+
+B_RANK5 = [list(r) for r in BASE.thrusters.b[:5]] + [[0.0] * 8]
+NOT_PD = np.diag([5.0, 5.0, -5.0]).tolist()
+ASYM = [[5.0, 1.0, 0.0], [0.0, 5.0, 0.0], [0.0, 0.0, 5.0]]
+
+# (id, scenario builder, exception type, text the message must contain)
+BAD: Dict[str, tuple] = {
+    "dt negative": (lambda: BASE.replace(dt=-0.01), auvftc.ParameterError, "`dt` = -0.01"),
+    "dt nan": (lambda: BASE.replace(dt=math.nan), auvftc.ParameterError, "`dt` = nan"),
+    "t_final zero": (lambda: BASE.replace(t_final=0.0), auvftc.ParameterError, "`t_final`"),
+    "substeps zero": (lambda: BASE.replace(substeps=0), auvftc.ParameterError, "substeps"),
+    "substeps huge": (lambda: BASE.replace(substeps=10**6), auvftc.ParameterError, "1..=1000"),
+    "uncertainty zero": (lambda: BASE.replace(uncertainty=0.0), auvftc.ParameterError,
+                         "uncertainty"),
+    "eta0 short": (lambda: BASE.replace(eta0=(0.0,) * 5), auvftc.ParameterError,
+                   "a list of 6 numbers"),
+    "eta0 pitch 90": (lambda: BASE.replace(eta0=(0, 0, 0, 0, math.pi / 2, 0)),
+                      auvftc.ParameterError, "eta0[4]"),
+    "eta0 inf": (lambda: BASE.replace(eta0=(0, 0, math.inf, 0, 0, 0)), auvftc.ParameterError,
+                 "eta0[2]"),
+    "nu0 long": (lambda: BASE.replace(nu0=(0.0,) * 7), auvftc.ParameterError, "nu0"),
+    "noise negative": (lambda: BASE.replace(eta_noise_std=(0, 0, 0, 0, 0, -1.0)),
+                       auvftc.ParameterError, "eta_noise_std[5]"),
+    "region short": (lambda: BASE.replace(region=(0.1,)), auvftc.ParameterError, "region"),
+    "mass negative": (lambda: veh(mass=-125.0), auvftc.ParameterError, "vehicle.mass"),
+    "weight negative": (lambda: veh(weight=-1.0), auvftc.ParameterError, "vehicle.weight"),
+    "d_lin negative": (lambda: veh(d_lin=(20, 20, -20, 5, 5, 5)), auvftc.ParameterError,
+                       "vehicle.d_lin[2]"),
+    "d_quad negative": (lambda: veh(d_quad=(1, 1, 1, 1, 1, -1)), auvftc.ParameterError,
+                        "vehicle.d_quad[5]"),
+    "inertia not PD": (lambda: veh(inertia=NOT_PD), auvftc.ParameterError, "positive definite"),
+    "inertia asymmetric": (lambda: veh(inertia=ASYM), auvftc.ParameterError, "symmetric"),
+    "M not PD": (lambda: veh(added_mass=np.diag([-400.0, 0, 0, 0, 0, 0]).tolist()),
+                 auvftc.ParameterError, "M_RB + M_A"),
+    "yaw inertia zero": (lambda: YAW.replace(vehicle=YAW.vehicle.replace(inertia=0.0)),
+                         auvftc.ParameterError, "vehicle.inertia"),
+    "B rank 5": (lambda: thr(b=B_RANK5), auvftc.ParameterError, "rank 5"),
+    "B 5 rows": (lambda: thr(b=BASE.thrusters.b[:5]), auvftc.ParameterError, "6 rows"),
+    "B ragged": (lambda: thr(b=[list(r) for r in BASE.thrusters.b[:5]] + [[1.0] * 7]),
+                 auvftc.ParameterError, "thrusters.b[5]"),
+    "4 thrusters": (lambda: BASE.replace(thrusters=auvftc.Thrusters.symmetric(
+        [[1.0] * 4] * 6, 200, 100), faults=()), auvftc.ParameterError, "6, 7 or 8 thrusters"),
+    "u_min above u_max": (lambda: thr(u_min=(300.0,) * 8), auvftc.ParameterError,
+                          "u_min <= 0 <= u_max"),
+    "rate_max zero": (lambda: thr(rate_max=(0.0,) * 8), auvftc.ParameterError,
+                      "thrusters.rate_max[0]"),
+    "rate_min positive": (lambda: thr(rate_min=(1.0,) * 8), auvftc.ParameterError,
+                          "thrusters.rate_min[0]"),
+    "limits short": (lambda: thr(u_max=(200.0,) * 7), auvftc.ParameterError, "thrusters.u_max"),
+    "eps1 zero": (lambda: ctrl(eps1=(0.3, 0.3, 0.0, 0.15, 0.15, 0.15)), auvftc.ParameterError,
+                  "controller.eps1[2]"),
+    "eps2 negative": (lambda: ctrl(eps2=(-0.5,) * 6), auvftc.ParameterError,
+                      "controller.eps2[0]"),
+    "eps1 short": (lambda: ctrl(eps1=(0.3,) * 5), auvftc.ParameterError, "controller.eps1"),
+    "sigma negative": (lambda: ctrl(sigma=(-0.1,) * 6), auvftc.ParameterError,
+                       "controller.sigma[0]"),
+    "g1 zero": (lambda: ctrl(g1=0.0), auvftc.ParameterError, "controller.g1"),
+    "k negative": (lambda: ctrl(k=-1.0), auvftc.ParameterError, "controller.k"),
+    "k overflow": (lambda: ctrl(k=1000.0), auvftc.ParameterError, "overflows"),
+    "omega_n zero": (lambda: ctrl(omega_n=0.0), auvftc.ParameterError, "controller.omega_n"),
+    "gamma negative": (lambda: ctrl(gamma=((0.5,) * 6, (0.5,) * 6, (-0.5,) * 6, (0.5,) * 6)),
+                       auvftc.ParameterError, "controller.gamma[2][0]"),
+    "rho3_max zero": (lambda: ctrl(rho3_max=0.0), auvftc.ParameterError, "rho3_max"),
+    "unknown compensation": (lambda: ctrl(fault_compensation="magic"), auvftc.ScenarioError,
+                             "unknown variant `magic`"),
+    "rpf on yaw model": (lambda: YAW.replace(controller=auvftc.RegionPotential()),
+                         auvftc.UnsupportedError, "6-DOF"),
+    "rpf power 1": (lambda: BASE.replace(controller=auvftc.RegionPotential(power=1)),
+                    auvftc.ParameterError, "controller.power"),
+    "trajectory dof": (lambda: YAW.replace(trajectory=auvftc.Ellipse()), auvftc.ParameterError,
+                       "1-DOF trajectory"),
+    "sampled not increasing": (lambda: YAW.replace(trajectory=auvftc.Sampled(
+        t=(0.0, 1.0, 1.0), values=((0.0,), (1.0,), (2.0,)))), auvftc.ParameterError,
+        "trajectory.t[2]"),
+    "sampled rows": (lambda: YAW.replace(trajectory=auvftc.Sampled(
+        t=(0.0, 1.0), values=((0.0,),))), auvftc.ParameterError, "trajectory.t"),
+    "fault count": (lambda: BASE.replace(faults=(N,) * 7), auvftc.ParameterError,
+                    "one profile per thruster (8)"),
+    "eq27 final > 1": (lambda: BASE.with_fault(0, auvftc.Eq27(final=1.5)),
+                       auvftc.ParameterError, "faults[0].final"),
+    "intermittent period": (lambda: BASE.with_fault(3, auvftc.Intermittent(period=0.0)),
+                            auvftc.ParameterError, "faults[3].period"),
+    "constant k > 1": (lambda: BASE.with_fault(1, auvftc.ConstantLoss(k_loss=2.0)),
+                       auvftc.ParameterError, "faults[1].k"),
+    "current mu": (lambda: BASE.replace(current=auvftc.Current(mu=0.0)), auvftc.ParameterError,
+                   "current.mu"),
+    "current variance": (lambda: BASE.replace(current=auvftc.Current(w_var=-1.0)),
+                         auvftc.ParameterError, "current.w_var"),
+    "fault index": (lambda: BASE.with_fault(8, auvftc.TotalFailure()), auvftc.ParameterError,
+                    "0..7"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_table(case: str) -> None:
+    build, exc, text = BAD[case]
+    with pytest.raises(exc) as info:
+        sc = build()
+        auvftc.simulate(sc)
+    assert text in str(info.value), str(info.value)
+
+
+def test_the_table_is_large_enough() -> None:
+    assert len(BAD) >= 30
+
+
+def test_unknown_names() -> None:
+    with pytest.raises(auvftc.ParameterError, match="expected a paper scenario"):
+        auvftc.paper_scenario("nope")
+    with pytest.raises(auvftc.ScenarioError, match="unknown field"):
+        auvftc.Scenario.from_dict({**BASE.to_dict(), "colour": "red"})
+    with pytest.raises(auvftc.ScenarioError, match="fault kind"):
+        auvftc.Scenario.from_dict({**BASE.to_dict(), "faults": [{"kind": "melted"}]})
+    with pytest.raises(auvftc.ScenarioError, match="vehicle.kind"):
+        auvftc.Scenario.from_dict({**BASE.to_dict(), "vehicle": {"kind": "submarine"}})
+
+
+def test_a_rust_panic_is_a_python_exception() -> None:
+    with pytest.raises(auvftc.InternalError, match="deliberate panic"):
+        _core._panic_for_test()
+    # the interpreter and the core are still fine afterwards
+    assert auvftc.simulate(BASE, log=False).finished
+
+
+# -- property-based: random parameter sets and states never crash the process -------------
+
+finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
+anyfloat = st.floats(allow_nan=True, allow_infinity=True)
+OK_ERRORS = (auvftc.ParameterError, auvftc.ScenarioError, auvftc.SingularityError,
+             auvftc.UnsupportedError)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mass=anyfloat, eps=anyfloat, g2=anyfloat, k=st.floats(0.01, 100), dt=anyfloat,
+       unc=anyfloat, pitch=st.floats(-3.2, 3.2), u_max=anyfloat, rate=anyfloat,
+       onset=anyfloat)
+def test_random_scenarios_return_a_result_or_raise_cleanly(mass, eps, g2, k, dt, unc, pitch,
+                                                           u_max, rate, onset) -> None:
+    try:
+        sc = BASE.replace(
+            vehicle=BASE.vehicle.replace(mass=mass),
+            controller=BASE.controller.replace(eps1=(eps,) * 6, g2=g2, k=k),
+            dt=dt if not (isinstance(dt, float) and 0 < dt < 1e-3) else 1e-3,
+            uncertainty=unc, eta0=(0.4, 0.4, -0.4, 0.1, pitch, 0.3),
+            thrusters=BASE.thrusters.with_limits(u_max, rate),
+        ).with_fault(0, auvftc.Eq27(onset=onset))
+        r = auvftc.simulate(sc, log=False)
+    except OK_ERRORS:
+        return
+    assert r.status in ("finished", "diverged")
+    if r.status == "diverged":
+        assert r.status_info["quantity"] and r.status_info["t"] >= 0.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(anyfloat, min_size=6, max_size=6), st.lists(anyfloat, min_size=6, max_size=6),
+       st.lists(finite, min_size=6, max_size=6))
+def test_random_states_in_the_plant_derivative(eta, nu, tau) -> None:
+    vj = json.dumps(auvftc.Fossen6Vehicle.odin().to_dict())
+    try:
+        out = _core.plant_derivative(vj, np.array(eta), np.array(nu), np.array(tau), np.zeros(3))
+    except OK_ERRORS:
+        return
+    assert out.shape == (12,)
+
+
+# -- the TOML reader, fuzzed -----------------------------------------------------------------
+
+toml_scalars = st.one_of(st.integers(-10, 10), st.floats(-10, 10, allow_nan=False),
+                         st.text(max_size=5), st.booleans())
+keys = st.sampled_from(["base", "name", "t_final", "dt", "seed", "eta0", "uncertainty",
+                        "controller", "vehicle", "faults", "current", "trajectory", "junk"])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.dictionaries(keys, st.one_of(toml_scalars, st.lists(toml_scalars, max_size=7),
+                                       st.dictionaries(st.sampled_from(
+                                           ["kind", "eps1", "g1", "mass", "onset", "thruster",
+                                            "preset", "enabled"]), toml_scalars, max_size=4)),
+                       max_size=6))
+def test_fuzzed_scenario_tables_never_crash(data) -> None:
+    if "base" in data:
+        data["base"] = "ellipse-case1"
+    try:
+        sc = auvftc.Scenario.from_dict(data)
+        sc = sc.replace(t_final=min(float(sc.t_final), 0.5)) if isinstance(
+            sc.t_final, (int, float)) and math.isfinite(sc.t_final) else sc
+        auvftc.simulate(sc, log=False)
+    except OK_ERRORS:
+        pass
+    except (TypeError, ValueError) as e:  # dataclass construction with wrong types
+        assert not isinstance(e, (KeyError,)), e
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(max_size=200))
+def test_fuzzed_toml_text(text) -> None:
+    import tempfile
+
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
+        f.write(text)
+    try:
+        auvftc.Scenario.from_toml(f.name)
+    except OK_ERRORS:
+        pass
+    except (TypeError, ValueError):
+        pass
+    finally:
+        os.unlink(f.name)
+
+
+# -- diverging, interrupted and reproducible runs --------------------------------------------
+
+def test_pitch_runaway_stops_with_a_status() -> None:
+    cfg = {"vehicle": auvftc.Fossen6Vehicle.odin().to_dict(),
+           "thrusters": auvftc.Thrusters.odin().to_dict(), "eta0": [0.0] * 6, "dt": 0.01}
+    u = np.tile([0, 0, 0, 0, 200.0, -200.0, -200.0, 200.0], (3000, 1))
+    out = _core.open_loop(json.dumps(cfg), u)
+    assert out["status"]["status"] == "diverged"
+    assert "pitch" in out["status"]["quantity"] or "eta[4]" in out["status"]["quantity"]
+
+
+def test_exponential_blow_up_stops_with_a_status() -> None:
+    sc = auvftc.paper_scenario("ellipse-case2-small")
+    r = auvftc.simulate(sc.replace(controller=sc.controller.replace(
+        fault_compensation="literal")))
+    assert r.status == "diverged" and r.status_info["t"] < 10
+    assert all(np.all(np.isfinite(v)) for v in r.arrays.values())
+
+
+def _interrupt_after(seconds: float) -> threading.Timer:
+    timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    return timer
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
+def test_ctrl_c_returns_control_promptly() -> None:
+    long = auvftc.paper_scenario("ellipse-case1").replace(t_final=1e5)  # ~10^7 steps, minutes
+    t0 = time.perf_counter()
+    timer = _interrupt_after(0.3)
+    with pytest.raises(KeyboardInterrupt):
+        auvftc.simulate(long, log=False)
+    timer.cancel()
+    assert time.perf_counter() - t0 < 2.0
+
+
+def test_interrupted_write_leaves_no_file(tmp_path) -> None:
+    target = tmp_path / "result.json"
+
+    def writer(f) -> None:
+        f.write(b"{\"partial\": ")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _atomic.write_with(target, writer)
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+    _atomic.write_text(target, "{}")
+    assert target.read_text() == "{}" and len(list(tmp_path.iterdir())) == 1
+
+
+def test_same_scenario_and_seed_bit_identical() -> None:
+    sc = auvftc.paper_scenario("ellipse-case3").replace(t_final=20.0)
+    a, b = auvftc.simulate(sc), auvftc.simulate(sc)
+    for k in a.arrays:
+        assert np.array_equal(a[k], b[k]), k
+    c = auvftc.simulate(sc.replace(seed=sc.seed + 1))
+    assert not np.array_equal(a.current, c.current)
+
