@@ -248,9 +248,10 @@ class Backstepping(_Data):
     eps1: region of z1 (m, rad); eps2: region of z2 (m/s, rad/s); g1, g2, k, sigma: gains of
     Eq. 15/19 and P (Eq. 3); omega_n (rad/s), xi: reference model (Eq. 9); gamma: diagonals of
     Gamma_0..Gamma_3 (Eq. 20); adjust: desired-trajectory adjustment (Eq. 24);
-    fault_compensation: "literal" (Eq. 19c/20d as printed), "projected" (the documented fix,
-    docs/divergence.md) or "off"; rho3_max, rho3_leak: bound and leakage of rho_hat_3 for
-    "projected". Defaults: the paper's ODIN values (§5.1).
+    fault_compensation: "applied_bound" (default: the documented fix, docs/divergence.md),
+    "literal" (Eq. 19c/20d as printed; diverges on several paper runs) or "off"; rho3_max,
+    rho3_leak: bound and leakage (1/s) of rho_hat_3 for "applied_bound". Defaults: the paper's
+    ODIN values (§5.1).
     """
 
     KIND = "backstepping"

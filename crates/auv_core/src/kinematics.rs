@@ -141,6 +141,169 @@ pub fn J_dot(eta: &Vector6<f64>, nu: &Vector6<f64>) -> Result<Matrix6<f64>> {
     Ok(block_diag(&r_dot, &t_dot))
 }
 
+/// sin/cos of the Euler angles, computed once and shared by R, T, T⁻¹, J̇ and g(η).
+#[derive(Clone, Copy, Debug)]
+pub struct Trig {
+    pub sphi: f64,
+    pub cphi: f64,
+    pub sth: f64,
+    pub cth: f64,
+    pub spsi: f64,
+    pub cpsi: f64,
+}
+
+impl Trig {
+    /// From η = [.., φ, θ, ψ].
+    #[inline]
+    pub fn of(eta: &Vector6<f64>) -> Self {
+        let (sphi, cphi) = eta[3].sin_cos();
+        let (sth, cth) = eta[4].sin_cos();
+        let (spsi, cpsi) = eta[5].sin_cos();
+        Trig {
+            sphi,
+            cphi,
+            sth,
+            cth,
+            spsi,
+            cpsi,
+        }
+    }
+
+    /// R_zyx (same as [`Rzyx`]).
+    #[inline]
+    pub fn rzyx(&self) -> Matrix3<f64> {
+        let Trig {
+            sphi,
+            cphi,
+            sth,
+            cth,
+            spsi,
+            cpsi,
+        } = *self;
+        Matrix3::new(
+            cpsi * cth,
+            -spsi * cphi + cpsi * sth * sphi,
+            spsi * sphi + cpsi * cphi * sth,
+            spsi * cth,
+            cpsi * cphi + sphi * sth * spsi,
+            -cpsi * sphi + sth * spsi * cphi,
+            -sth,
+            cth * sphi,
+            cth * cphi,
+        )
+    }
+
+    /// T_θ (same as [`Tzyx`]), an error at the singularity.
+    #[inline]
+    pub fn tzyx(&self, theta: f64) -> Result<Matrix3<f64>> {
+        let Trig {
+            sphi,
+            cphi,
+            sth,
+            cth,
+            ..
+        } = *self;
+        if cth.abs() < COS_THETA_MIN || !cth.is_finite() {
+            return Err(AuvError::Singular {
+                theta,
+                margin: COS_THETA_MIN,
+            });
+        }
+        let tth = sth / cth;
+        Ok(Matrix3::new(
+            1.0,
+            sphi * tth,
+            cphi * tth,
+            0.0,
+            cphi,
+            -sphi,
+            0.0,
+            sphi / cth,
+            cphi / cth,
+        ))
+    }
+
+    /// T_θ⁻¹ (same as [`Tzyx_inv`]).
+    #[inline]
+    pub fn tzyx_inv(&self) -> Matrix3<f64> {
+        let Trig {
+            sphi,
+            cphi,
+            sth,
+            cth,
+            ..
+        } = *self;
+        Matrix3::new(
+            1.0,
+            0.0,
+            -sth,
+            0.0,
+            cphi,
+            cth * sphi,
+            0.0,
+            -sphi,
+            cth * cphi,
+        )
+    }
+}
+
+/// J, J⁻¹ and J̇ν from one evaluation of the trigonometric functions (the controller's
+/// per-step kinematics).
+#[allow(non_snake_case)]
+pub fn J_all(
+    eta: &Vector6<f64>,
+    nu: &Vector6<f64>,
+) -> Result<(Matrix6<f64>, Matrix6<f64>, Vector6<f64>)> {
+    let tr = Trig::of(eta);
+    let r = tr.rzyx();
+    let t = tr.tzyx(eta[4])?;
+    let j = block_diag(&r, &t);
+    let j_inv = block_diag(&r.transpose(), &tr.tzyx_inv());
+    let omega = Vector3::new(nu[3], nu[4], nu[5]);
+    let rates = t * omega;
+    let Trig {
+        sphi,
+        cphi,
+        sth,
+        cth,
+        ..
+    } = tr;
+    let tth = sth / cth;
+    let c2 = cth * cth;
+    let dt_dphi = Matrix3::new(
+        0.0,
+        cphi * tth,
+        -sphi * tth,
+        0.0,
+        -sphi,
+        -cphi,
+        0.0,
+        cphi / cth,
+        -sphi / cth,
+    );
+    let dt_dtheta = Matrix3::new(
+        0.0,
+        sphi / c2,
+        cphi / c2,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        sphi * sth / c2,
+        cphi * sth / c2,
+    );
+    let t_dot = dt_dphi * rates[0] + dt_dtheta * rates[1];
+    let v1 = Vector3::new(nu[0], nu[1], nu[2]);
+    // J̇ν = [R S(ω) v1, Ṫ ω]
+    let top = r * omega.cross(&v1);
+    let bot = t_dot * omega;
+    Ok((
+        j,
+        j_inv,
+        Vector6::new(top[0], top[1], top[2], bot[0], bot[1], bot[2]),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -182,6 +345,16 @@ mod tests {
             let an = J_dot(&eta, &nu).unwrap();
             prop_assert!((fd - an).norm() < 1e-6 * (1.0 + an.norm()), "fd {fd} an {an}");
         }
+    }
+
+    #[test]
+    fn j_all_matches_the_separate_functions() {
+        let eta = eta_of(0.3, -0.4, 1.2);
+        let nu = Vector6::new(0.3, -0.2, 0.1, 0.2, -0.5, 0.4);
+        let (j, ji, jdn) = J_all(&eta, &nu).unwrap();
+        assert_relative_eq!(j, J(&eta).unwrap(), epsilon = 1e-14);
+        assert_relative_eq!(ji, J_inv(&eta), epsilon = 1e-14);
+        assert_relative_eq!(jdn, J_dot(&eta, &nu).unwrap() * nu, epsilon = 1e-13);
     }
 
     #[test]

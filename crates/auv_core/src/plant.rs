@@ -32,11 +32,10 @@ pub fn derivative<const N: usize, V: Vehicle<N>>(
     tau: &SVector<f64, N>,
     vc_earth: &Vector3<f64>,
 ) -> Result<PlantState<N>> {
-    let j = v.J(&x.eta)?;
-    let nu_c = v.current_body(&x.eta, vc_earth);
+    let (eta_dot, nu_dot) = v.state_derivative(&x.eta, &x.nu, tau, vc_earth)?;
     Ok(PlantState {
-        eta: j * x.nu,
-        nu: v.nu_dot(&x.eta, &x.nu, tau, &nu_c),
+        eta: eta_dot,
+        nu: nu_dot,
     })
 }
 

@@ -332,7 +332,11 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
         let t_end = n_steps as f64 * dt;
         let summary = Summary {
             steps,
-            max_abs_z1_after: max_z1.iter().cloned().collect(),
+            max_abs_z1_after: if after_count > 0 {
+                max_z1.iter().cloned().collect()
+            } else {
+                vec![f64::NAN; N]
+            },
             region: self.region.iter().cloned().collect(),
             in_region_fraction: if after_count > 0 {
                 in_count as f64 / after_count as f64
@@ -340,7 +344,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 f64::NAN
             },
             in_region_after: finished && after_count > 0 && in_count == after_count,
-            time_to_enter: if !finished || last_outside >= t_end - dt * 0.5 {
+            time_to_enter: if !finished || last_outside >= t_end - dt * 1.5 {
                 f64::NAN
             } else if last_outside == f64::NEG_INFINITY {
                 0.0

@@ -46,6 +46,27 @@ pub trait Vehicle<const N: usize>: Clone + Send + Sync {
         let nu_r = nu - nu_c;
         self.mass_inv() * (tau - self.forces(eta, nu, &nu_r))
     }
+    /// (J, J⁻¹, J̇ν) at once; vehicles may share work between them.
+    #[allow(non_snake_case)]
+    fn J_all(
+        &self,
+        eta: &SVector<f64, N>,
+        nu: &SVector<f64, N>,
+    ) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, N, N>, SVector<f64, N>)> {
+        Ok((self.J(eta)?, self.J_inv(eta), self.J_dot(eta, nu)? * nu))
+    }
+    /// (η̇, ν̇) of Eq. 1 with the earth-frame current `vc_earth`; vehicles may share work.
+    fn state_derivative(
+        &self,
+        eta: &SVector<f64, N>,
+        nu: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+        vc_earth: &Vector3<f64>,
+    ) -> Result<(SVector<f64, N>, SVector<f64, N>)> {
+        let j = self.J(eta)?;
+        let nu_c = self.current_body(eta, vc_earth);
+        Ok((j * nu, self.nu_dot(eta, nu, tau, &nu_c)))
+    }
     /// ½ νᵀ M ν (J), the kinetic energy including added mass.
     fn kinetic_energy(&self, nu: &SVector<f64, N>) -> f64 {
         0.5 * nu.dot(&(self.mass() * nu))
@@ -157,6 +178,28 @@ pub fn gvect(
 ) -> Vector6<f64> {
     let (sphi, cphi) = eta[3].sin_cos();
     let (sth, cth) = eta[4].sin_cos();
+    let (xg, yg, zg) = (r_g[0], r_g[1], r_g[2]);
+    let (xb, yb, zb) = (r_b[0], r_b[1], r_b[2]);
+    Vector6::new(
+        (w - b) * sth,
+        -(w - b) * cth * sphi,
+        -(w - b) * cth * cphi,
+        -(yg * w - yb * b) * cth * cphi + (zg * w - zb * b) * cth * sphi,
+        (zg * w - zb * b) * sth + (xg * w - xb * b) * cth * cphi,
+        -(xg * w - xb * b) * cth * sphi - (yg * w - yb * b) * sth,
+    )
+}
+
+/// [`gvect`] from precomputed sin/cos of the Euler angles.
+#[inline]
+pub fn gvect_trig(
+    w: f64,
+    b: f64,
+    r_g: &Vector3<f64>,
+    r_b: &Vector3<f64>,
+    tr: &kinematics::Trig,
+) -> Vector6<f64> {
+    let (sphi, cphi, sth, cth) = (tr.sphi, tr.cphi, tr.sth, tr.cth);
     let (xg, yg, zg) = (r_g[0], r_g[1], r_g[2]);
     let (xb, yb, zb) = (r_b[0], r_b[1], r_b[2]);
     Vector6::new(
@@ -308,6 +351,7 @@ impl Vehicle<6> for Fossen6 {
     }
     #[inline]
     fn forces(&self, eta: &Vector6<f64>, nu: &Vector6<f64>, nu_r: &Vector6<f64>) -> Vector6<f64> {
+        // (state_derivative shares the trigonometric functions; this form serves the controller)
         let damping = (self.d_lin + self.d_quad.component_mul(&nu_r.abs())).component_mul(nu_r);
         m2c_times(&self.m_rb, nu) + m2c_times(&self.m_a, nu_r) + damping + self.gvect(eta)
     }
@@ -323,6 +367,50 @@ impl Vehicle<6> for Fossen6 {
     fn current_body(&self, eta: &Vector6<f64>, vc_earth: &Vector3<f64>) -> Vector6<f64> {
         let v = Rzyx(eta[3], eta[4], eta[5]).transpose() * vc_earth;
         Vector6::new(v[0], v[1], v[2], 0.0, 0.0, 0.0)
+    }
+    fn J_all(
+        &self,
+        eta: &Vector6<f64>,
+        nu: &Vector6<f64>,
+    ) -> Result<(Matrix6<f64>, Matrix6<f64>, Vector6<f64>)> {
+        kinematics::J_all(eta, nu)
+    }
+    #[inline]
+    fn state_derivative(
+        &self,
+        eta: &Vector6<f64>,
+        nu: &Vector6<f64>,
+        tau: &Vector6<f64>,
+        vc_earth: &Vector3<f64>,
+    ) -> Result<(Vector6<f64>, Vector6<f64>)> {
+        // one evaluation of the trigonometric functions for J, the current and g(η)
+        let tr = kinematics::Trig::of(eta);
+        let r = tr.rzyx();
+        let t = tr.tzyx(eta[4])?;
+        let v1 = r * Vector3::new(nu[0], nu[1], nu[2]);
+        let v2 = t * Vector3::new(nu[3], nu[4], nu[5]);
+        let vc = r.transpose() * vc_earth;
+        let nu_r = Vector6::new(
+            nu[0] - vc[0],
+            nu[1] - vc[1],
+            nu[2] - vc[2],
+            nu[3],
+            nu[4],
+            nu[5],
+        );
+        let damping = (self.d_lin + self.d_quad.component_mul(&nu_r.abs())).component_mul(&nu_r);
+        let g = gvect_trig(
+            self.params.weight,
+            self.params.buoyancy,
+            &self.r_g,
+            &self.r_b,
+            &tr,
+        );
+        let f = m2c_times(&self.m_rb, nu) + m2c_times(&self.m_a, &nu_r) + damping + g;
+        Ok((
+            Vector6::new(v1[0], v1[1], v1[2], v2[0], v2[1], v2[2]),
+            self.m_inv * (tau - f),
+        ))
     }
     fn scaled(&self, factor: f64) -> Result<Self> {
         check_positive("uncertainty (nominal/true factor)", factor)?;

@@ -298,9 +298,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         }
         let st = &self.settings;
         let (k, g1) = (st.k, st.g1);
-        let j = self.nominal.J(eta)?;
-        let j_inv = self.nominal.J_inv(eta);
-        let j_dot_nu = self.nominal.J_dot(eta, nu)? * nu;
+        let (j, j_inv, j_dot_nu) = self.nominal.J_all(eta, nu)?;
         let n_hat = self.nominal.forces(eta, nu, nu);
         let eta_dot = j * nu;
         let eta_dot_norm = eta_dot.norm();

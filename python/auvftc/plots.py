@@ -1,0 +1,353 @@
+"""Figures like the paper's (§5): path, tracking error z1 with its region, thrust, fault profile.
+
+Matplotlib is imported only when a figure is made, and only its object-oriented API with the
+Agg canvas is used (no pyplot, no display, no global backend switch), so plotting works on a
+headless machine and in threads, and importing ``auvftc`` does not import matplotlib.
+
+Units: time in s, positions in m, angles in rad, thrust in N; K (loss of effectiveness) is
+dimensionless in [0, 1].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Union
+
+import numpy as np
+
+from . import _atomic
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+    from .results import Result
+
+PathLike = Union[str, Path]
+
+#: Resolution of the written PNGs (dots per inch).
+DPI = 100
+#: At most this many points per plotted line (longer logs are decimated for speed only).
+MAX_POINTS = 2500
+#: Figure kinds written by ``plot_result``, in order: file suffix -> what it shows.
+FIGURE_KINDS = {
+    "path": "3-D path with the desired trajectory (6-DOF) or yaw angle vs desired (1-DOF)",
+    "z1": "tracking error z1 per DOF with the region band and the 10 s mark",
+    "thrust": "applied thrust per thruster (u* faint) with the amplitude limits",
+    "fault": "fault profile K per thruster",
+}
+
+_UNITS = {"x": "m", "y": "m", "z": "m", "roll": "rad", "pitch": "rad", "yaw": "rad"}
+
+
+# ----------------------------------------------------------------------------------------------
+# helpers
+
+
+def _figure(figsize: tuple[float, float]) -> Figure:
+    """A new Agg-backed figure (no pyplot state)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    """Write `fig` as PNG to `path` atomically (temp file renamed on success)."""
+    with _atomic.atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=DPI)
+    return path
+
+
+def _stride(n: int, max_points: int = MAX_POINTS) -> int:
+    return max(1, math.ceil(n / max_points))
+
+
+def _status_text(result: Result) -> str:
+    """'finished', or 'diverged at t = 4.38 s (u_cmd[0] ...)' for a run that stopped."""
+    info = result.status_info
+    if result.status == "diverged":
+        t = info.get("t")
+        q = info.get("quantity")
+        at = f" at t = {float(t):.2f} s" if t is not None else ""
+        return f"diverged{at}" + (f" ({q})" if q else "")
+    if result.status == "interrupted":
+        return "interrupted"
+    return str(result.status)
+
+
+def _title(result: Result, what: str) -> str:
+    return f"{result.scenario.name} — {what} — {_status_text(result)}"
+
+
+def _region(result: Result) -> np.ndarray:
+    reg = tuple(result.scenario.metric_region)
+    n = result.scenario.n_dof
+    return np.asarray(reg, dtype=float) if len(reg) == n else np.full(n, np.nan)
+
+
+def _stop_marker(ax: Any, result: Result) -> None:
+    """A red vertical line where a diverged run stopped."""
+    if result.status == "diverged" and len(result.t):
+        ax.axvline(float(result.t[-1]), color="red", lw=1.0, ls=":", label="stopped")
+
+
+def _t_transient(result: Result) -> float:
+    return float(getattr(result.scenario, "t_transient", 10.0))
+
+
+# ----------------------------------------------------------------------------------------------
+# the four figures of one run
+
+
+def figure_path(result: Result) -> Figure:
+    """(a) 6-DOF: 3-D path (x, y, z in m; z is NED, down, drawn downwards) with the desired
+    trajectory eta_d and the start point. 1-DOF: yaw angle (rad) vs the desired psi_d and the
+    reference psi_R."""
+    t = result.t
+    s = _stride(len(t))
+    if result.scenario.n_dof == 6:
+        fig = _figure((6.4, 5.2))
+        ax = fig.add_subplot(projection="3d")
+        eta, eta_d = result.eta[::s], result.eta_d[::s]
+        ax.plot(eta_d[:, 0], eta_d[:, 1], eta_d[:, 2], "k--", lw=1.0, label="desired $\\eta_d$")
+        ax.plot(eta[:, 0], eta[:, 1], eta[:, 2], "C0", lw=1.4, label="AUV")
+        ax.scatter([result.eta[0, 0]], [result.eta[0, 1]], [result.eta[0, 2]], color="C3",
+                   s=18, label="start")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m, down)")
+        ax.invert_zaxis()
+        ax.legend(loc="upper left", fontsize=8)
+        ax.set_title(_title(result, "path"), fontsize=9)
+        return fig
+    fig = _figure((7.0, 3.6))
+    ax = fig.add_subplot()
+    ax.plot(t[::s], result.eta_d[::s, 0], "k--", lw=1.0, label="desired $\\psi_d$")
+    if "eta_R" in result.arrays:
+        ax.plot(t[::s], result.eta_R[::s, 0], color="0.6", lw=0.8, label="reference $\\psi_R$")
+    ax.plot(t[::s], result.eta[::s, 0], "C0", lw=1.2, label="yaw $\\psi$")
+    _stop_marker(ax, result)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("yaw (rad)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(_title(result, "yaw angle"), fontsize=9)
+    return fig
+
+
+def _z1_axes(fig: Figure, n: int) -> list[Any]:
+    if n == 6:
+        axes = fig.subplots(3, 2, sharex=True)
+        # left column: x, y, z; right column: roll, pitch, yaw
+        return [axes[0, 0], axes[1, 0], axes[2, 0], axes[0, 1], axes[1, 1], axes[2, 1]]
+    return [fig.add_subplot()]
+
+
+def _draw_band(ax: Any, eps: float, t_transient: float) -> None:
+    if math.isfinite(eps):
+        ax.axhspan(-eps, eps, color="C2", alpha=0.12, lw=0)
+        ax.axhline(eps, color="C2", lw=0.8, ls="--")
+        ax.axhline(-eps, color="C2", lw=0.8, ls="--")
+    ax.axvline(t_transient, color="0.4", lw=0.8, ls=":")
+
+
+def figure_z1(result: Result) -> Figure:
+    """(b) z1 = eta - eta_R per DOF (m, rad) with the region +-eps1 shaded and a vertical
+    line at t_transient (10 s), after which the paper's tables measure max |z1|."""
+    n = result.scenario.n_dof
+    fig = _figure((9.0, 6.4) if n == 6 else (7.0, 3.6))
+    axes = _z1_axes(fig, n)
+    t = result.t
+    s = _stride(len(t))
+    eps = _region(result)
+    names = result.dof_names
+    for i, ax in enumerate(axes):
+        _draw_band(ax, float(eps[i]), _t_transient(result))
+        ax.plot(t[::s], result.z1[::s, i], "C0", lw=1.0)
+        _stop_marker(ax, result)
+        ax.set_ylabel(f"$z_1$ {names[i]} ({_UNITS[names[i]]})", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in axes[-1:] + (axes[2:3] if n == 6 else []):
+        ax.set_xlabel("t (s)")
+    fig.suptitle(_title(result, "tracking error $z_1$, region $\\pm\\varepsilon_1$ shaded"),
+                 fontsize=9)
+    return fig
+
+
+def figure_thrust(result: Result, zoom: float = 5.0) -> Figure:
+    """(c) Thrust per thruster (N): applied thrust (solid) over the whole run with the amplitude
+    limits u_min/u_max (dashed), and a zoom on the first `zoom` seconds with the law's raw u*
+    (faint dotted), where the rate limit shapes the start."""
+    sc = result.scenario
+    u_min = np.asarray(sc.thrusters.u_min, dtype=float)
+    u_max = np.asarray(sc.thrusters.u_max, dtype=float)
+    lo, hi = float(u_min.min()), float(u_max.max())
+    span = hi - lo
+    ylim = (lo - 0.12 * span / 2, hi + 0.12 * span / 2)
+    fig = _figure((9.0, 6.0))
+    ax_full, ax_zoom = fig.subplots(2, 1, gridspec_kw={"height_ratios": [3, 2]})
+    t = result.t
+    s = _stride(len(t))
+    m = result.u_applied.shape[1]
+    for j in range(m):
+        ax_full.plot(t[::s], result.u_applied[::s, j], color=f"C{j % 10}", lw=0.9,
+                     label=f"thruster {j + 1}")
+    n_zoom = int(np.searchsorted(t, min(zoom, float(t[-1]) if len(t) else zoom), side="right"))
+    for j in range(m):
+        ax_zoom.plot(t[:n_zoom], result.u_cmd[:n_zoom, j], color=f"C{j % 10}", lw=0.8,
+                     ls=":", alpha=0.45)
+        ax_zoom.plot(t[:n_zoom], result.u_applied[:n_zoom, j], color=f"C{j % 10}", lw=1.0)
+    out_of_axis = bool(np.any(result.u_cmd > ylim[1]) or np.any(result.u_cmd < ylim[0]))
+    for ax in (ax_full, ax_zoom):
+        ax.axhline(hi, color="k", ls="--", lw=0.9)
+        ax.axhline(lo, color="k", ls="--", lw=0.9)
+        ax.set_ylim(*ylim)
+        ax.set_ylabel("thrust (N)")
+        ax.grid(alpha=0.3)
+        _stop_marker(ax, result)
+    ax_full.plot([], [], "k--", lw=0.9, label=f"limits {lo:g}/{hi:g} N")
+    ax_full.legend(fontsize=7, ncol=min(m + 1, 5), loc="lower center",
+                   bbox_to_anchor=(0.5, 1.0), frameon=False)
+    ax_full.set_xlabel("t (s)")
+    ax_zoom.set_xlabel("t (s)")
+    note = "  (u* leaves the axis)" if out_of_axis else ""
+    ax_zoom.set_title(f"first {zoom:g} s: applied (solid), law's u* (dotted){note}", fontsize=8)
+    fig.suptitle(_title(result, "applied thrust per thruster"), fontsize=9)
+    return fig
+
+
+def figure_fault(result: Result) -> Figure:
+    """(d) Fault profile: loss of effectiveness k_ii(t) per thruster (0 healthy, 1 failed)."""
+    fig = _figure((7.0, 3.4))
+    ax = fig.add_subplot()
+    t = result.t
+    s = _stride(len(t))
+    K = result.K
+    any_fault = False
+    for j in range(K.shape[1]):
+        if np.any(K[:, j] != 0):
+            any_fault = True
+            ax.plot(t[::s], K[::s, j], color=f"C{j % 10}", lw=1.2, label=f"thruster {j + 1}")
+    if not any_fault:
+        ax.plot(t[::s], K[::s, 0], color="0.5", lw=1.0, label="all thrusters healthy")
+    _stop_marker(ax, result)
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("loss of effectiveness $k_{ii}$")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(_title(result, "fault profile"), fontsize=9)
+    return fig
+
+
+def _figure_legend(fig: Figure, ax: Any, handles: list[Any], labels: list[str]) -> None:
+    """A legend below the axes (matplotlib >= 3.7), else inside the first axes."""
+    import matplotlib
+
+    major, minor = (int(x) for x in matplotlib.__version__.split(".")[:2])
+    if (major, minor) >= (3, 7):
+        fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 4),
+                   fontsize=8)
+    else:  # pragma: no cover - old matplotlib
+        ax.legend(handles, labels, fontsize=7)
+
+
+def _check_logged(result: Result) -> None:
+    if "t" not in result.arrays or len(result.arrays["t"]) == 0:
+        raise ValueError(f"result {result.scenario.name!r} has no logged arrays to plot "
+                         "(simulate with log=True)")
+
+
+_MAKERS = {"path": figure_path, "z1": figure_z1, "thrust": figure_thrust,
+           "fault": figure_fault}
+
+
+def figures(result: Result) -> dict[str, Figure]:
+    """The four figures of one run as matplotlib Figures, keyed by ``FIGURE_KINDS``."""
+    _check_logged(result)
+    return {kind: make(result) for kind, make in _MAKERS.items()}
+
+
+def plot_result(result: Result, out: PathLike | None = None,
+                prefix: str | None = None) -> list[Path] | list[Figure]:
+    """Plot one run like the paper's figures.
+
+    With `out` (a folder), write ``<out>/<prefix>-{path,z1,thrust,fault}.png`` (prefix: the
+    scenario name), each atomically, and return their paths. Without `out`, return the four
+    matplotlib Figures (nothing is written; they display in a notebook). A diverged run is
+    plotted up to where it stopped, with the status in every title.
+    """
+    if out is None:
+        return list(figures(result).values())
+    folder = Path(out)
+    prefix = prefix or result.scenario.name
+    paths: list[Path] = []
+    _check_logged(result)
+    for kind, make in _MAKERS.items():
+        fig = make(result)
+        paths.append(_save(fig, folder / f"{prefix}-{kind}.png"))
+    return paths
+
+
+# ----------------------------------------------------------------------------------------------
+# comparison
+
+
+def plot_comparison(results: Sequence[Result], out: PathLike, name: str,
+                    labels: Sequence[str] | None = None,
+                    styles: Sequence[dict[str, Any]] | None = None,
+                    marks: Sequence[tuple[float, str]] = (),
+                    title: str | None = None) -> Path:
+    """Overlay z1 per DOF (m, rad) of several runs of the same vehicle, with the region band
+    of the first run; write ``<out>/<name>.png`` and return its path.
+
+    labels: legend entries (default: scenario names with their status); styles: matplotlib
+    line keyword arguments per run; marks: extra vertical lines (time in s, label), e.g. the
+    current's onset; title: the figure's title (default: `name`).
+    """
+    if not results:
+        raise ValueError("plot_comparison needs at least one result")
+    n = results[0].scenario.n_dof
+    if any(r.scenario.n_dof != n for r in results):
+        raise ValueError("plot_comparison: every result must have the same number of DOF")
+    fig = _figure((10.0, 7.0) if n == 6 else (7.0, 3.8))
+    axes = _z1_axes(fig, n)
+    eps = _region(results[0])
+    names = results[0].dof_names
+    for i, ax in enumerate(axes):
+        _draw_band(ax, float(eps[i]), _t_transient(results[0]))
+        for tm, _lab in marks:
+            ax.axvline(tm, color="C3", lw=0.8, ls="-.", alpha=0.7)
+        ax.set_ylabel(f"$z_1$ {names[i]} ({_UNITS[names[i]]})", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for k, r in enumerate(results):
+        t = r.t
+        s = _stride(len(t))
+        style = {"color": f"C{k % 10}", "lw": 1.0}
+        if styles is not None and k < len(styles):
+            style.update(styles[k])
+        label = (labels[k] if labels is not None and k < len(labels)
+                 else f"{r.scenario.name} ({_status_text(r)})")
+        for i, ax in enumerate(axes):
+            ax.plot(t[::s], r.z1[::s, i], label=label if i == 0 else None, **style)
+    for ax in axes[-1:] + (axes[2:3] if n == 6 else []):
+        ax.set_xlabel("t (s)")
+    handles, labs = axes[0].get_legend_handles_labels()
+    for tm, lab in marks:
+        from matplotlib.lines import Line2D
+
+        handles.append(Line2D([], [], color="C3", lw=0.8, ls="-.", alpha=0.7))
+        labs.append(f"{lab} ({tm:g} s)")
+    _figure_legend(fig, axes[0], handles, labs)
+    fig.suptitle(title or name, fontsize=10)
+    return _save(fig, Path(out) / f"{name}.png")
+
+
+__all__ = ["DPI", "FIGURE_KINDS", "figure_fault", "figure_path", "figure_thrust", "figure_z1",
+           "figures", "plot_comparison", "plot_result"]
