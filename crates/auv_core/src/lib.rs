@@ -9,7 +9,7 @@
 //!
 //! One module per concept: [`kinematics`], [`vehicle`], [`thrusters`], [`faults`],
 //! [`current`], [`reference`], [`lyapunov`], [`controller`], [`integrator`], [`plant`],
-//! [`trajectory`], [`sim`], [`config`].
+//! [`trajectory`], [`sim`], [`config`], [`montecarlo`].
 
 pub mod config;
 pub mod controller;
@@ -19,6 +19,7 @@ pub mod faults;
 pub mod integrator;
 pub mod kinematics;
 pub mod lyapunov;
+pub mod montecarlo;
 pub mod plant;
 pub mod reference;
 pub mod sim;

@@ -1,6 +1,223 @@
-//! Monte Carlo bindings (filled in by the Monte Carlo engine).
-use pyo3::prelude::*;
+//! Monte Carlo bindings: `monte_carlo(...)` runs a batch of perturbed scenarios in the core's
+//! rayon pool, detached from the GIL on a scoped worker thread, while the calling thread polls
+//! Python's signals (Ctrl-C cancels the batch and raises KeyboardInterrupt) and reports
+//! progress; `monte_carlo_scenario(...)` returns the perturbed scenario of one run.
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+use crate::{guarded, log_dict, summary_dict, to_py, InternalError};
+use auv_core::montecarlo::{self as mc, Batch, BatchResult, Control, RunOptions, RunStatus};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyKeyboardInterrupt;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::Ordering;
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::Duration;
+
+/// How often the calling thread polls signals and reports progress.
+const POLL: Duration = Duration::from_millis(100);
+
+fn batch(scenario_json: &str, dispersions_json: &str, seed: u64) -> PyResult<Batch> {
+    let d = mc::parse_dispersions(dispersions_json).map_err(to_py)?;
+    Batch::new(scenario_json, &d, seed).map_err(to_py)
+}
+
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// monte_carlo(scenario_json, dispersions_json, n_runs, seed, threads=None, start_index=0,
+/// progress=None, log_indices=None) -> dict of arrays, one row per run
+///
+/// Runs `start_index .. start_index + n_runs` of the study seeded `seed` (run i depends on
+/// (seed, i) only). `threads`: worker threads (None: one per core). `progress(done, total)`
+/// is called from this thread about every 100 ms. `log_indices`: runs whose full log is kept
+/// (returned in `logs`). Keys: index, status (int8 codes into `status_names`), steps,
+/// max_abs_z1_after (n_runs, n_dof), in_region_fraction, in_region_after, time_to_enter (s),
+/// energy_abs32 (N^1.5 s), energy_sq (N^2 s), max_abs_u_cmd (N), max_abs_u_applied (N),
+/// u_limit_violations, constraint_active_steps, diverged_t (s), samples (n_runs,
+/// n_dispersions), paths, messages {index: str}, logs {index: (summary, log)}, n_dof.
+#[pyfunction]
+#[pyo3(signature = (scenario_json, dispersions_json, n_runs, seed, threads = None,
+                    start_index = 0, progress = None, log_indices = None))]
+#[allow(clippy::too_many_arguments)]
+fn monte_carlo<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    dispersions_json: &str,
+    n_runs: usize,
+    seed: u64,
+    threads: Option<usize>,
+    start_index: u64,
+    progress: Option<Bound<'py, PyAny>>,
+    log_indices: Option<Vec<u64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let b = py.detach(|| guarded(|| batch(scenario_json, dispersions_json, seed)))?;
+    let opts = RunOptions {
+        threads,
+        log_indices: log_indices.unwrap_or_default(),
+    };
+    let control = Control::default();
+    let progress: Option<Py<PyAny>> = progress.map(|p| p.unbind());
+    let mut py_err: Option<PyErr> = None;
+    let report = |py_err: &mut Option<PyErr>| {
+        if py_err.is_some() {
+            return;
+        }
+        let done = control.done.load(Ordering::Relaxed);
+        let r = Python::attach(|py| -> PyResult<()> {
+            py.check_signals()?;
+            if let Some(cb) = &progress {
+                cb.bind(py).call1((done, n_runs))?;
+            }
+            Ok(())
+        });
+        if let Err(e) = r {
+            *py_err = Some(e);
+            control.cancel.store(true, Ordering::Relaxed);
+        }
+    };
+    let joined = py.detach(|| {
+        std::thread::scope(|s| {
+            let (tx, rx) = mpsc::channel::<()>();
+            let (b, opts, control) = (&b, &opts, &control);
+            let worker = s.spawn(move || {
+                let r = catch_unwind(AssertUnwindSafe(|| {
+                    b.run(start_index, n_runs, opts, control)
+                }));
+                let _ = tx.send(());
+                r
+            });
+            loop {
+                match rx.recv_timeout(POLL) {
+                    Ok(()) | Err(RecvTimeoutError::Disconnected) => break,
+                    Err(RecvTimeoutError::Timeout) => report(&mut py_err),
+                }
+            }
+            report(&mut py_err);
+            worker.join()
+        })
+    });
+    if let Some(e) = py_err {
+        return Err(e);
+    }
+    let res: BatchResult = match joined {
+        Ok(Ok(r)) => r.map_err(to_py)?,
+        Ok(Err(p)) | Err(p) => {
+            return Err(InternalError::new_err(format!(
+                "internal error in auvftc core: {}",
+                panic_text(p.as_ref())
+            )))
+        }
+    };
+    if res.cancelled {
+        return Err(PyKeyboardInterrupt::new_err(
+            "Monte Carlo batch interrupted",
+        ));
+    }
+    result_dict(py, res, &b)
+}
+
+fn result_dict<'py>(py: Python<'py>, res: BatchResult, b: &Batch) -> PyResult<Bound<'py, PyDict>> {
+    let n = res.records.len();
+    let nd = b.n_dispersions();
+    let n_dof = res.n_dof;
+    let r = &res.records;
+    let f = |g: fn(&mc::RunRecord) -> f64| PyArray1::from_vec(py, r.iter().map(g).collect());
+    let i = |g: fn(&mc::RunRecord) -> i64| PyArray1::from_vec(py, r.iter().map(g).collect());
+    let d = PyDict::new(py);
+    d.set_item("index", i(|x| x.index as i64))?;
+    d.set_item(
+        "status",
+        PyArray1::from_vec(py, r.iter().map(|x| x.status as i8).collect::<Vec<i8>>()),
+    )?;
+    d.set_item("status_names", PyTuple::new(py, RunStatus::NAMES)?)?;
+    d.set_item("steps", i(|x| x.steps as i64))?;
+    let z: Vec<f64> = r
+        .iter()
+        .flat_map(|x| x.max_abs_z1_after[..n_dof].iter().copied())
+        .collect();
+    d.set_item(
+        "max_abs_z1_after",
+        PyArray1::from_vec(py, z).reshape([n, n_dof])?,
+    )?;
+    d.set_item("in_region_fraction", f(|x| x.in_region_fraction))?;
+    d.set_item(
+        "in_region_after",
+        PyArray1::from_vec(
+            py,
+            r.iter().map(|x| x.in_region_after).collect::<Vec<bool>>(),
+        ),
+    )?;
+    d.set_item("time_to_enter", f(|x| x.time_to_enter))?;
+    d.set_item("energy_abs32", f(|x| x.energy_abs32))?;
+    d.set_item("energy_sq", f(|x| x.energy_sq))?;
+    d.set_item("max_abs_u_cmd", f(|x| x.max_abs_u_cmd))?;
+    d.set_item("max_abs_u_applied", f(|x| x.max_abs_u_applied))?;
+    d.set_item("u_limit_violations", i(|x| x.u_limit_violations as i64))?;
+    d.set_item(
+        "constraint_active_steps",
+        i(|x| x.constraint_active_steps as i64),
+    )?;
+    d.set_item("diverged_t", f(|x| x.diverged_t))?;
+    d.set_item(
+        "samples",
+        PyArray1::from_vec(py, res.samples).reshape([n, nd])?,
+    )?;
+    d.set_item("paths", b.paths())?;
+    let msgs = PyDict::new(py);
+    for (k, m) in &res.messages {
+        msgs.set_item(*k, m)?;
+    }
+    d.set_item("messages", msgs)?;
+    let logs = PyDict::new(py);
+    for (k, s, l) in res.logs {
+        let sd = summary_dict(py, &s)?;
+        logs.set_item(k, (sd, log_dict(py, l, n_dof)?))?;
+    }
+    d.set_item("logs", logs)?;
+    d.set_item("n_dof", n_dof)?;
+    Ok(d)
+}
+
+/// monte_carlo_scenario(scenario_json, dispersions_json, seed, index) -> (json, samples)
+///
+/// The perturbed scenario that run `index` of the study seeded `seed` simulates (JSON, its
+/// seed already the run's), and the values sampled for it (one per dispersion). The scenario
+/// may be invalid (the run is then recorded "invalid"); `simulate` would raise on it.
+#[pyfunction]
+fn monte_carlo_scenario(
+    py: Python<'_>,
+    scenario_json: &str,
+    dispersions_json: &str,
+    seed: u64,
+    index: u64,
+) -> PyResult<(String, Vec<f64>)> {
+    py.detach(|| {
+        guarded(|| {
+            batch(scenario_json, dispersions_json, seed)?
+                .scenario_json(index)
+                .map_err(to_py)
+        })
+    })
+}
+
+/// run_seed(seed, index) -> int: the scenario seed (current, noise) of run `index`.
+#[pyfunction]
+fn monte_carlo_run_seed(seed: u64, index: u64) -> u64 {
+    mc::run_seed(seed, index)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(monte_carlo, m)?)?;
+    m.add_function(wrap_pyfunction!(monte_carlo_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(monte_carlo_run_seed, m)?)?;
+    m.add(
+        "MONTE_CARLO_STATUS_NAMES",
+        PyTuple::new(m.py(), RunStatus::NAMES)?,
+    )?;
     Ok(())
 }

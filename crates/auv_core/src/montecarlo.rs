@@ -1,0 +1,1037 @@
+//! Monte Carlo batches: many closed-loop runs of one scenario, each perturbed by declared
+//! dispersions, run in parallel and reduced to a small fixed-size record per run.
+//!
+//! A dispersion is data: a `path` into the scenario's JSON form (`uncertainty`,
+//! `faults[0].onset`, `faults[*].onset`, `current.w_mean`, `eta0[2]`, `controller.eps1[5]`,
+//! `seed`, or a whole table such as `faults[0]` or `faults`) and a distribution
+//! (`{"kind": "uniform", "low", "high"}`, `{"kind": "normal", "mean", "std"}`,
+//! `{"kind": "choice", "values": [...]}`). Every run `i` of a batch with seed `s`:
+//!
+//! 1. starts from the scenario's JSON value, with its `seed` replaced by [`run_seed`]`(s, i)`
+//!    (so with no dispersions the runs differ only by their random streams: current, noise);
+//! 2. draws one value per dispersion, in the order declared, from a ChaCha8 stream keyed by
+//!    `s` and numbered `i` ([`run_rng`]), and writes it at its path (`[*]` writes the same
+//!    draw into every element of an array that has the rest of the path);
+//! 3. re-parses and builds (validates) the scenario, and runs it without a log.
+//!
+//! A run therefore depends on `(s, i)` only: results are bit-identical whatever the number of
+//! threads and however the index range is sharded (`start_index`). A run whose perturbed
+//! scenario does not validate is recorded as [`RunStatus::Invalid`] with the message; diverged
+//! runs are counted; neither stops the batch. Memory is flat in the number of runs: each run
+//! keeps a [`RunRecord`] (fixed size), its sampled values, and a message only if it failed;
+//! full logs are kept only for the run indices asked for.
+
+use crate::config::{self, ScenarioConfig};
+use crate::error::{AuvError, Result};
+use crate::sim::{Log, Status, Summary};
+use rand::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution as _, StandardNormal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Largest number of DOF a record holds (6-DOF vehicles; 1-DOF ones use the first entry).
+pub const MAX_DOF: usize = 6;
+
+/// Scenario fields that hold integers: a uniform/normal draw on them is rounded.
+const INTEGER_FIELDS: [&str; 3] = ["seed", "substeps", "power"];
+
+/// A distribution of one dispersion.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Dist {
+    /// Uniform on [low, high).
+    Uniform { low: f64, high: f64 },
+    /// Gaussian N(mean, std²).
+    Normal { mean: f64, std: f64 },
+    /// One of `values` (any JSON: numbers, booleans, strings, whole tables), equally likely.
+    Choice { values: Vec<Value> },
+}
+
+impl Dist {
+    fn validate(&self, name: &str) -> Result<()> {
+        match self {
+            Dist::Uniform { low, high } => {
+                if !(low.is_finite() && high.is_finite() && low <= high) {
+                    return Err(AuvError::invalid(
+                        format!("{name}.low/high"),
+                        format!("[{low}, {high}]"),
+                        "finite bounds with low <= high",
+                    ));
+                }
+            }
+            Dist::Normal { mean, std } => {
+                if !(mean.is_finite() && std.is_finite() && *std >= 0.0) {
+                    return Err(AuvError::invalid(
+                        format!("{name}.mean/std"),
+                        format!("N({mean}, {std}^2)"),
+                        "a finite mean and a finite std >= 0",
+                    ));
+                }
+            }
+            Dist::Choice { values } => {
+                if values.is_empty() {
+                    return Err(AuvError::invalid(
+                        format!("{name}.values"),
+                        "[]",
+                        "at least one value",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A representative value (used to check that later paths resolve).
+    fn representative(&self) -> Value {
+        match self {
+            Dist::Uniform { low, high } => Value::from(0.5 * (low + high)),
+            Dist::Normal { mean, .. } => Value::from(*mean),
+            Dist::Choice { values } => values[0].clone(),
+        }
+    }
+}
+
+/// One declared dispersion: where and how a scenario parameter is randomised.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Dispersion {
+    /// Path into the scenario's JSON form, e.g. `faults[0].onset`, `eta0[2]`, `faults[*].final`.
+    pub path: String,
+    /// Its distribution.
+    pub dist: Dist,
+}
+
+/// Parse a JSON list of dispersions; errors name the element.
+pub fn parse_dispersions(json: &str) -> Result<Vec<Dispersion>> {
+    let de = &mut serde_json::Deserializer::from_str(json);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        AuvError::Parse(format!("dispersions at `{path}`: {}", e.into_inner()))
+    })
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Seg {
+    Key(String),
+    Index(usize),
+    All,
+}
+
+fn parse_path(p: &str) -> Result<Vec<Seg>> {
+    let bad = |why: &str| {
+        AuvError::invalid(
+            "dispersion path",
+            format!("{p:?}"),
+            format!("a path like `faults[0].onset`, `eta0[2]` or `faults[*].onset` ({why})"),
+        )
+    };
+    let mut segs = Vec::new();
+    let b = p.as_bytes();
+    let mut i = 0;
+    let ident = |i: &mut usize| -> String {
+        let s = *i;
+        while *i < b.len() && (b[*i].is_ascii_alphanumeric() || b[*i] == b'_') {
+            *i += 1;
+        }
+        p[s..*i].to_string()
+    };
+    let first = ident(&mut i);
+    if first.is_empty() {
+        return Err(bad("it must start with a field name"));
+    }
+    segs.push(Seg::Key(first));
+    while i < b.len() {
+        match b[i] {
+            b'.' => {
+                i += 1;
+                let k = ident(&mut i);
+                if k.is_empty() {
+                    return Err(bad("a field name must follow `.`"));
+                }
+                segs.push(Seg::Key(k));
+            }
+            b'[' => {
+                let close = p[i..]
+                    .find(']')
+                    .map(|c| c + i)
+                    .ok_or_else(|| bad("unclosed `[`"))?;
+                let inner = p[i + 1..close].trim();
+                if inner == "*" {
+                    segs.push(Seg::All);
+                } else {
+                    let n: usize = inner
+                        .parse()
+                        .map_err(|_| bad("an index is a non-negative integer or `*`"))?;
+                    segs.push(Seg::Index(n));
+                }
+                i = close + 1;
+            }
+            _ => return Err(bad("unexpected character")),
+        }
+    }
+    Ok(segs)
+}
+
+fn seg_text(segs: &[Seg]) -> String {
+    let mut s = String::new();
+    for (k, g) in segs.iter().enumerate() {
+        match g {
+            Seg::Key(name) if k == 0 => s.push_str(name),
+            Seg::Key(name) => {
+                s.push('.');
+                s.push_str(name);
+            }
+            Seg::Index(n) => s.push_str(&format!("[{n}]")),
+            Seg::All => s.push_str("[*]"),
+        }
+    }
+    s
+}
+
+/// Write `new` at `segs` inside `v`; returns how many places were written. Below a `[*]`,
+/// elements that lack the rest of the path are skipped; elsewhere a missing step is an error.
+fn set_at(
+    v: &mut Value,
+    segs: &[Seg],
+    done: usize,
+    all: &[Seg],
+    new: &Value,
+    wild: bool,
+) -> std::result::Result<usize, String> {
+    let Some(seg) = segs.first() else {
+        *v = new.clone();
+        return Ok(1);
+    };
+    let here = || {
+        if done == 0 {
+            "the scenario".to_string()
+        } else {
+            format!("`{}`", seg_text(&all[..done]))
+        }
+    };
+    match seg {
+        Seg::Key(k) => match v {
+            Value::Object(map) => match map.get_mut(k) {
+                Some(child) => set_at(child, &segs[1..], done + 1, all, new, wild),
+                None if wild => Ok(0),
+                None => {
+                    let mut keys: Vec<&String> = map.keys().collect();
+                    keys.sort();
+                    Err(format!(
+                        "{} has no field `{k}` (fields: {})",
+                        here(),
+                        keys.iter()
+                            .map(|s| s.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ))
+                }
+            },
+            _ if wild => Ok(0),
+            _ => Err(format!(
+                "{} is not a table, so it has no field `{k}`",
+                here()
+            )),
+        },
+        Seg::Index(n) => match v {
+            Value::Array(a) if *n < a.len() => {
+                set_at(&mut a[*n], &segs[1..], done + 1, all, new, wild)
+            }
+            _ if wild => Ok(0),
+            Value::Array(a) => Err(format!(
+                "{} has {} elements, so it has no index {n}",
+                here(),
+                a.len()
+            )),
+            _ => Err(format!("{} is not a list, so it has no index {n}", here())),
+        },
+        Seg::All => match v {
+            Value::Array(a) => {
+                let mut count = 0;
+                for x in a.iter_mut() {
+                    count += set_at(x, &segs[1..], done + 1, all, new, true)?;
+                }
+                if count == 0 && !wild {
+                    return Err(format!(
+                        "no element of {} has `{}`",
+                        here(),
+                        seg_text(&segs[1..]).trim_start_matches('.')
+                    ));
+                }
+                Ok(count)
+            }
+            _ if wild => Ok(0),
+            _ => Err(format!(
+                "{} is not a list, so `[*]` selects nothing",
+                here()
+            )),
+        },
+    }
+}
+
+/// A dispersion ready to apply.
+#[derive(Clone, Debug)]
+struct Compiled {
+    path: String,
+    segs: Vec<Seg>,
+    dist: Dist,
+    integer: bool,
+}
+
+impl Compiled {
+    /// Draw from `rng`: (value to write, value to record).
+    fn draw(&self, rng: &mut ChaCha8Rng) -> (Value, f64) {
+        let num = |x: f64| -> (Value, f64) {
+            if self.integer && x.is_finite() {
+                let r = x.round();
+                if (0.0..1.8e19).contains(&r) {
+                    (Value::from(r as u64), r)
+                } else {
+                    (Value::from(r as i64), r)
+                }
+            } else {
+                (Value::from(x), x)
+            }
+        };
+        match &self.dist {
+            Dist::Uniform { low, high } => num(low + (high - low) * unit_f64(rng)),
+            Dist::Normal { mean, std } => {
+                let z: f64 = StandardNormal.sample(rng);
+                num(mean + std * z)
+            }
+            Dist::Choice { values } => {
+                let k = below(rng, values.len());
+                let v = values[k].clone();
+                let rec = match &v {
+                    Value::Number(n) => n.as_f64().unwrap_or(k as f64),
+                    Value::Bool(b) => f64::from(u8::from(*b)),
+                    _ => k as f64,
+                };
+                (v, rec)
+            }
+        }
+    }
+}
+
+/// Uniform in [0, 1) with 53 random bits (portable).
+fn unit_f64(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Uniform index in 0..n (multiply-shift; portable).
+fn below(rng: &mut ChaCha8Rng, n: usize) -> usize {
+    ((u128::from(rng.next_u64()) * n as u128) >> 64) as usize
+}
+
+/// SplitMix64 step (Steele et al.): a well-mixed 64-bit hash of a counter.
+pub fn splitmix64(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The dispersion stream of run `index` of a batch seeded `seed`: ChaCha8 keyed by
+/// SplitMix64(seed), stream number `index`.
+pub fn run_rng(seed: u64, index: u64) -> ChaCha8Rng {
+    let mut s = seed;
+    let mut key = [0u8; 32];
+    for c in key.chunks_mut(8) {
+        c.copy_from_slice(&splitmix64(&mut s).to_le_bytes());
+    }
+    let mut r = ChaCha8Rng::from_seed(key);
+    r.set_stream(index);
+    r
+}
+
+/// The scenario seed (current, noise) of run `index` of a batch seeded `seed`.
+pub fn run_seed(seed: u64, index: u64) -> u64 {
+    let mut s = seed ^ 0x6A09_E667_F3BC_C909;
+    let a = splitmix64(&mut s);
+    let mut t = a ^ index.wrapping_mul(0xD6E8_FEB8_6659_FD93);
+    splitmix64(&mut t)
+}
+
+/// How a Monte Carlo run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u8)]
+pub enum RunStatus {
+    /// Reached t_final.
+    Finished = 0,
+    /// A state or command left its range (see the run's message).
+    Diverged = 1,
+    /// The perturbed scenario did not validate (see the run's message); not run.
+    Invalid = 2,
+    /// Stopped (or not started) because the batch was cancelled.
+    Interrupted = 3,
+    /// A bug in the core (a panic) during this run.
+    Error = 4,
+}
+
+impl RunStatus {
+    /// Names in the order of the codes.
+    pub const NAMES: [&'static str; 5] =
+        ["finished", "diverged", "invalid", "interrupted", "error"];
+
+    /// The name of the status.
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
+/// The summary of one run: fixed size (no heap), the unit of Monte Carlo output. Metrics are
+/// those of [`Summary`]; NaN (and 0 steps) for runs that did not run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunRecord {
+    /// Run index within the whole study.
+    pub index: u64,
+    pub status: RunStatus,
+    /// Control steps simulated.
+    pub steps: u64,
+    /// max |z1_i| over t ≥ t_transient (m, rad), first `n_dof` entries used, NaN after.
+    pub max_abs_z1_after: [f64; MAX_DOF],
+    /// Fraction of steps after t_transient with z1 in the region.
+    pub in_region_fraction: f64,
+    /// Finished and in the region at every step after t_transient.
+    pub in_region_after: bool,
+    /// Time (s) after which z1 stays in the region to the end (NaN if it ends outside).
+    pub time_to_enter: f64,
+    /// ∫ Σ |u_applied|^{3/2} dt (N^{3/2} s).
+    pub energy_abs32: f64,
+    /// ∫ Σ u_applied² dt (N² s).
+    pub energy_sq: f64,
+    /// max |u*| (N).
+    pub max_abs_u_cmd: f64,
+    /// max |u_applied| (N).
+    pub max_abs_u_applied: f64,
+    /// Steps where the thrusters' own saturation had to act.
+    pub u_limit_violations: u64,
+    /// Steps where the controller's constraint handling acted.
+    pub constraint_active_steps: u64,
+    /// Time (s) of divergence (NaN unless diverged).
+    pub diverged_t: f64,
+}
+
+impl RunRecord {
+    fn empty(index: u64, status: RunStatus) -> Self {
+        RunRecord {
+            index,
+            status,
+            steps: 0,
+            max_abs_z1_after: [f64::NAN; MAX_DOF],
+            in_region_fraction: f64::NAN,
+            in_region_after: false,
+            time_to_enter: f64::NAN,
+            energy_abs32: f64::NAN,
+            energy_sq: f64::NAN,
+            max_abs_u_cmd: f64::NAN,
+            max_abs_u_applied: f64::NAN,
+            u_limit_violations: 0,
+            constraint_active_steps: 0,
+            diverged_t: f64::NAN,
+        }
+    }
+
+    fn from_summary(index: u64, s: &Summary) -> (Self, Option<String>) {
+        let (status, diverged_t, msg) = match &s.status {
+            Status::Finished => (RunStatus::Finished, f64::NAN, None),
+            Status::Diverged { t, .. } => (RunStatus::Diverged, *t, Some(s.status.message())),
+            Status::Interrupted { .. } => (RunStatus::Interrupted, f64::NAN, None),
+        };
+        let mut z = [f64::NAN; MAX_DOF];
+        for (d, v) in z.iter_mut().zip(&s.max_abs_z1_after) {
+            *d = *v;
+        }
+        let r = RunRecord {
+            index,
+            status,
+            steps: s.steps as u64,
+            max_abs_z1_after: z,
+            in_region_fraction: s.in_region_fraction,
+            in_region_after: s.in_region_after,
+            time_to_enter: s.time_to_enter,
+            energy_abs32: s.energy_abs32,
+            energy_sq: s.energy_sq,
+            max_abs_u_cmd: s.max_abs_u_cmd,
+            max_abs_u_applied: s.max_abs_u_applied,
+            u_limit_violations: s.u_limit_violations as u64,
+            constraint_active_steps: s.constraint_active_steps as u64,
+            diverged_t,
+        };
+        (r, msg)
+    }
+}
+
+/// Options of a batch run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Worker threads (None: rayon's default, one per core).
+    pub threads: Option<usize>,
+    /// Keep the full log of these run indices (those within the batch's range).
+    pub log_indices: Vec<u64>,
+}
+
+/// Shared controls of a running batch: set `cancel` to stop it (runs in flight stop within
+/// 2000 steps, the rest are recorded as interrupted); `done` counts finished runs.
+#[derive(Debug, Default)]
+pub struct Control {
+    pub cancel: AtomicBool,
+    pub done: AtomicUsize,
+}
+
+/// The output of a batch: records in index order.
+#[derive(Debug, Default)]
+pub struct BatchResult {
+    pub records: Vec<RunRecord>,
+    /// Sampled dispersion values, row-major (runs × dispersions): the value written for
+    /// uniform/normal (rounded for integer fields); for choice the chosen value if it is a
+    /// number (booleans 0/1), else its index in `values`.
+    pub samples: Vec<f64>,
+    /// (index, message) of the runs that did not finish (invalid, diverged, error), in order.
+    pub messages: Vec<(u64, String)>,
+    /// Full logs of the runs asked for: (index, summary, log), in index order.
+    pub logs: Vec<(u64, Summary, Log)>,
+    /// DOF of the base scenario (columns of `max_abs_z1_after` that are used).
+    pub n_dof: usize,
+    /// Whether the batch was cancelled.
+    pub cancelled: bool,
+}
+
+impl BatchResult {
+    /// Number of runs with each status, in the order of [`RunStatus::NAMES`].
+    pub fn counts(&self) -> [usize; 5] {
+        let mut c = [0; 5];
+        for r in &self.records {
+            c[r.status as usize] += 1;
+        }
+        c
+    }
+}
+
+/// What one run produces.
+#[derive(Debug)]
+pub struct RunOutput {
+    pub record: RunRecord,
+    /// Sampled dispersion values (see [`BatchResult::samples`]).
+    pub samples: Vec<f64>,
+    /// Why the run did not finish (invalid, diverged, error).
+    pub message: Option<String>,
+    /// Summary and log, if asked.
+    pub log: Option<(Summary, Log)>,
+}
+
+/// A scenario template and its dispersions, validated.
+#[derive(Clone, Debug)]
+pub struct Batch {
+    template: Value,
+    dispersions: Vec<Compiled>,
+    /// Seed of the study.
+    pub seed: u64,
+    /// DOF of the base scenario.
+    pub n_dof: usize,
+}
+
+impl Batch {
+    /// Validate the base scenario (it must build) and the dispersions (distributions, and
+    /// paths that resolve in the base scenario after the earlier dispersions are applied).
+    pub fn new(scenario_json: &str, dispersions: &[Dispersion], seed: u64) -> Result<Batch> {
+        let cfg = config::parse_scenario(scenario_json)?;
+        config::build(&cfg)?;
+        // The canonical form (every field present, defaults filled in) if it reads back the
+        // same; else the JSON as given (e.g. non-finite numbers, which JSON cannot hold).
+        let canonical = serde_json::to_value(&cfg).ok().filter(|v| {
+            serde_json::from_value::<ScenarioConfig>(v.clone()).ok() == Some(cfg.clone())
+        });
+        let template = match canonical {
+            Some(v) => v,
+            None => serde_json::from_str(scenario_json)
+                .map_err(|e| AuvError::Parse(format!("scenario: {e}")))?,
+        };
+        let mut probe = template.clone();
+        let mut compiled = Vec::with_capacity(dispersions.len());
+        for (k, d) in dispersions.iter().enumerate() {
+            let name = format!("dispersions[{k}]");
+            d.dist.validate(&name)?;
+            let segs = parse_path(&d.path)?;
+            set_at(&mut probe, &segs, 0, &segs, &d.dist.representative(), false)
+                .map_err(|why| AuvError::invalid(format!("{name}.path"), &d.path, why))?;
+            let integer = matches!(segs.last(), Some(Seg::Key(k)) if INTEGER_FIELDS.contains(&k.as_str()))
+                && !matches!(d.dist, Dist::Choice { .. });
+            compiled.push(Compiled {
+                path: d.path.clone(),
+                segs,
+                dist: d.dist.clone(),
+                integer,
+            });
+        }
+        Ok(Batch {
+            template,
+            dispersions: compiled,
+            seed,
+            n_dof: cfg.vehicle.dof(),
+        })
+    }
+
+    /// Number of dispersions.
+    pub fn n_dispersions(&self) -> usize {
+        self.dispersions.len()
+    }
+
+    /// Paths of the dispersions, in order.
+    pub fn paths(&self) -> Vec<String> {
+        self.dispersions.iter().map(|d| d.path.clone()).collect()
+    }
+
+    /// The perturbed scenario of run `index` as JSON, and its sampled values. Errs only if a
+    /// path does not resolve (e.g. after a choice changed the structure); the scenario itself
+    /// may still be invalid.
+    pub fn scenario_value(&self, index: u64) -> (std::result::Result<Value, String>, Vec<f64>) {
+        let mut v = self.template.clone();
+        if let Value::Object(m) = &mut v {
+            m.insert("seed".into(), Value::from(run_seed(self.seed, index)));
+        }
+        let mut rng = run_rng(self.seed, index);
+        let mut samples = Vec::with_capacity(self.dispersions.len());
+        let mut err = None;
+        for d in &self.dispersions {
+            let (val, rec) = d.draw(&mut rng);
+            samples.push(rec);
+            if err.is_none() {
+                if let Err(why) = set_at(&mut v, &d.segs, 0, &d.segs, &val, false) {
+                    err = Some(format!("dispersion `{}`: {why}", d.path));
+                }
+            }
+        }
+        match err {
+            Some(e) => (Err(e), samples),
+            None => (Ok(v), samples),
+        }
+    }
+
+    /// The perturbed scenario of run `index` as a JSON string (see [`Batch::scenario_value`]).
+    pub fn scenario_json(&self, index: u64) -> Result<(String, Vec<f64>)> {
+        let (v, s) = self.scenario_value(index);
+        let v = v.map_err(|why| AuvError::invalid("dispersion path", index, why))?;
+        Ok((v.to_string(), s))
+    }
+
+    /// Run one index (with its log if `want_log`).
+    pub fn run_one(&self, index: u64, want_log: bool, interrupt: &dyn Fn() -> bool) -> RunOutput {
+        let (v, samples) = self.scenario_value(index);
+        let cfg = v.and_then(|v| {
+            serde_path_to_error::deserialize::<_, ScenarioConfig>(v).map_err(|e| {
+                let path = e.path().to_string();
+                format!("could not read scenario: at `{path}`: {}", e.into_inner())
+            })
+        });
+        let mut sim = match cfg.and_then(|c| config::build(&c).map_err(|e| e.to_string())) {
+            Ok(s) => s,
+            Err(msg) => {
+                return RunOutput {
+                    record: RunRecord::empty(index, RunStatus::Invalid),
+                    samples,
+                    message: Some(msg),
+                    log: None,
+                }
+            }
+        };
+        let (summary, log) = sim.run(want_log, interrupt);
+        let (rec, msg) = RunRecord::from_summary(index, &summary);
+        RunOutput {
+            record: rec,
+            samples,
+            message: msg,
+            log: log.map(|l| (summary, l)),
+        }
+    }
+
+    /// Run indices `start_index .. start_index + n_runs` in parallel.
+    pub fn run(
+        &self,
+        start_index: u64,
+        n_runs: usize,
+        opts: &RunOptions,
+        control: &Control,
+    ) -> Result<BatchResult> {
+        if opts.threads == Some(0) {
+            return Err(AuvError::invalid("threads", 0, "a number of threads >= 1"));
+        }
+        if start_index.checked_add(n_runs as u64).is_none() {
+            return Err(AuvError::invalid(
+                "start_index",
+                start_index,
+                "start_index + n_runs < 2^64",
+            ));
+        }
+        let mut builder = rayon::ThreadPoolBuilder::new();
+        if let Some(t) = opts.threads {
+            builder = builder.num_threads(t);
+        }
+        let pool = builder
+            .build()
+            .map_err(|e| AuvError::Unsupported(format!("cannot start the thread pool: {e}")))?;
+        let logs = Mutex::new(Vec::new());
+        let interrupt = || control.cancel.load(Ordering::Relaxed);
+        let one = |k: usize| {
+            let index = start_index + k as u64;
+            if control.cancel.load(Ordering::Relaxed) {
+                let samples = self.scenario_value(index).1;
+                return (
+                    RunRecord::empty(index, RunStatus::Interrupted),
+                    samples,
+                    None,
+                );
+            }
+            let want_log = opts.log_indices.contains(&index);
+            let out = catch_unwind(AssertUnwindSafe(|| {
+                self.run_one(index, want_log, &interrupt)
+            }));
+            control.done.fetch_add(1, Ordering::Relaxed);
+            match out {
+                Ok(RunOutput {
+                    record: rec,
+                    samples,
+                    message: msg,
+                    log,
+                }) => {
+                    if let Some((s, l)) = log {
+                        logs.lock()
+                            .unwrap_or_else(|e| e.into_inner())
+                            .push((index, s, l));
+                    }
+                    (rec, samples, msg)
+                }
+                Err(p) => {
+                    let what = p
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| p.downcast_ref::<String>().cloned())
+                        .unwrap_or_else(|| "unknown panic".into());
+                    let samples = self.scenario_value(index).1;
+                    (
+                        RunRecord::empty(index, RunStatus::Error),
+                        samples,
+                        Some(format!("internal error in auvftc core: {what}")),
+                    )
+                }
+            }
+        };
+        // results are written in place: memory is the records (and samples) themselves
+        let nd = self.dispersions.len();
+        let mut records = vec![RunRecord::empty(0, RunStatus::Interrupted); n_runs];
+        let mut samples = vec![0.0; n_runs * nd];
+        let messages = Mutex::new(Vec::new());
+        let work = |k: usize, rec: &mut RunRecord, smp: &mut [f64]| {
+            let (r, s, m) = one(k);
+            *rec = r;
+            smp.copy_from_slice(&s);
+            if let Some(m) = m {
+                messages
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push((r.index, m));
+            }
+        };
+        pool.install(|| {
+            if nd == 0 {
+                records
+                    .par_iter_mut()
+                    .enumerate()
+                    .with_max_len(1)
+                    .for_each(|(k, rec)| work(k, rec, &mut []));
+            } else {
+                records
+                    .par_iter_mut()
+                    .zip(samples.par_chunks_mut(nd))
+                    .enumerate()
+                    .with_max_len(1)
+                    .for_each(|(k, (rec, smp))| work(k, rec, smp));
+            }
+        });
+        let mut messages = messages.into_inner().unwrap_or_else(|e| e.into_inner());
+        messages.sort_by_key(|m| m.0);
+        let mut res = BatchResult {
+            records,
+            samples,
+            messages,
+            logs: Vec::new(),
+            n_dof: self.n_dof,
+            cancelled: control.cancel.load(Ordering::Relaxed),
+        };
+        let mut logs = logs.into_inner().unwrap_or_else(|e| e.into_inner());
+        logs.sort_by_key(|l| l.0);
+        res.logs = logs;
+        Ok(res)
+    }
+}
+
+/// Parse, validate and run a batch: the one-call entry point.
+pub fn monte_carlo(
+    scenario_json: &str,
+    dispersions_json: &str,
+    seed: u64,
+    start_index: u64,
+    n_runs: usize,
+    opts: &RunOptions,
+    control: &Control,
+) -> Result<BatchResult> {
+    let d = parse_dispersions(dispersions_json)?;
+    Batch::new(scenario_json, &d, seed)?.run(start_index, n_runs, opts, control)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    /// A short 6-DOF ODIN scenario: the paper's controller on the ellipse, Eq. 27 fault on
+    /// thruster 0 and current, 3 s.
+    fn scenario(t_final: f64) -> String {
+        let p: Value = serde_json::from_str(&config::presets_json()).unwrap();
+        let mut faults = vec![json!({"kind": "none"}); 8];
+        faults[0] = json!({"kind": "eq27", "onset": 1.0, "final": 0.5, "tau": 10.0});
+        json!({
+            "name": "mc-test",
+            "vehicle": p["vehicles"]["odin"],
+            "thrusters": p["thrusters"]["odin"],
+            "controller": p["controllers"]["backstepping_odin"],
+            "trajectory": {"kind": "ellipse", "a": 6.0, "b": 3.0, "omega": 0.15, "z_ratio": -0.2},
+            "eta0": [0.4, 0.4, -0.4, 0.17, 0.17, 0.35],
+            "faults": faults,
+            "current": p["current"],
+            "t_final": t_final,
+            "t_transient": 1.0,
+            "seed": 7
+        })
+        .to_string()
+    }
+
+    fn disp() -> Vec<Dispersion> {
+        serde_json::from_value(json!([
+            {"path": "uncertainty", "dist": {"kind": "uniform", "low": 0.5, "high": 1.0}},
+            {"path": "faults[0].onset", "dist": {"kind": "normal", "mean": 1.5, "std": 0.5}},
+            {"path": "current.w_mean", "dist": {"kind": "choice", "values": [-1.0, -2.0]}},
+            {"path": "eta0[2]", "dist": {"kind": "uniform", "low": -0.5, "high": 0.0}},
+        ]))
+        .unwrap()
+    }
+
+    fn bits(r: &BatchResult) -> Vec<u64> {
+        let mut v = Vec::new();
+        for x in &r.records {
+            v.extend([x.index, x.status as u64, x.steps, x.u_limit_violations]);
+            v.extend(x.max_abs_z1_after.iter().map(|f| f.to_bits()));
+            v.extend(
+                [
+                    x.in_region_fraction,
+                    x.time_to_enter,
+                    x.energy_abs32,
+                    x.energy_sq,
+                    x.max_abs_u_cmd,
+                    x.diverged_t,
+                ]
+                .iter()
+                .map(|f| f.to_bits()),
+            );
+        }
+        v.extend(r.samples.iter().map(|f| f.to_bits()));
+        v
+    }
+
+    fn run(b: &Batch, start: u64, n: usize, threads: usize) -> BatchResult {
+        let opts = RunOptions {
+            threads: Some(threads),
+            log_indices: vec![],
+        };
+        b.run(start, n, &opts, &Control::default()).unwrap()
+    }
+
+    #[test]
+    fn thread_count_invariance() {
+        let b = Batch::new(&scenario(2.0), &disp(), 42).unwrap();
+        let one = run(&b, 0, 6, 1);
+        let two = run(&b, 0, 6, 2);
+        assert_eq!(one.records.len(), 6);
+        assert_eq!(bits(&one), bits(&two));
+    }
+
+    #[test]
+    fn sharding_invariance() {
+        let b = Batch::new(&scenario(1.0), &disp(), 3).unwrap();
+        let all = run(&b, 0, 10, 2);
+        let mut a = run(&b, 0, 5, 1);
+        let c = run(&b, 5, 5, 2);
+        a.records.extend(c.records);
+        a.samples.extend(c.samples);
+        assert_eq!(bits(&all), bits(&a));
+        assert_eq!(
+            all.records.iter().map(|r| r.index).collect::<Vec<_>>(),
+            (0..10).collect::<Vec<u64>>()
+        );
+    }
+
+    #[test]
+    fn dispersions_hit_the_right_fields() {
+        let b = Batch::new(&scenario(1.0), &disp(), 9).unwrap();
+        for i in 0..20 {
+            let (v, s) = b.scenario_value(i);
+            let v = v.unwrap();
+            assert_eq!(v["uncertainty"].as_f64().unwrap(), s[0]);
+            assert!((0.5..1.0).contains(&s[0]));
+            assert_eq!(v["faults"][0]["onset"].as_f64().unwrap(), s[1]);
+            assert_eq!(v["faults"][0]["kind"], "eq27");
+            assert_eq!(v["faults"][0]["final"].as_f64().unwrap(), 0.5);
+            assert_eq!(v["current"]["w_mean"].as_f64().unwrap(), s[2]);
+            assert!(s[2] == -1.0 || s[2] == -2.0);
+            assert_eq!(v["eta0"][2].as_f64().unwrap(), s[3]);
+            assert_eq!(v["eta0"][1].as_f64().unwrap(), 0.4);
+            assert_eq!(v["current"]["mu"].as_f64().unwrap(), 3.0);
+            assert_eq!(v["seed"].as_u64().unwrap(), run_seed(9, i));
+            // the rest is the base scenario
+            let c: ScenarioConfig = serde_json::from_value(v).unwrap();
+            assert_eq!(c.t_final, 1.0);
+        }
+        // the draws differ between runs
+        let (_, s0) = b.scenario_value(0);
+        let (_, s1) = b.scenario_value(1);
+        assert_ne!(s0[0], s1[0]);
+    }
+
+    #[test]
+    fn wildcard_choice_of_tables_and_integer_fields() {
+        let mut one_fault = vec![json!({"kind": "none"}); 8];
+        one_fault[3] = json!({"kind": "total", "onset": 0.0});
+        let d: Vec<Dispersion> = serde_json::from_value(json!([
+            {"path": "faults", "dist": {"kind": "choice", "values": [one_fault]}},
+            {"path": "faults[*].onset", "dist": {"kind": "uniform", "low": 0.2, "high": 0.4}},
+            {"path": "faults[5]", "dist": {"kind": "choice", "values": [{"kind": "stuck", "onset": 0.1, "value": 5.0}]}},
+            {"path": "substeps", "dist": {"kind": "uniform", "low": 1.0, "high": 3.0}},
+            {"path": "seed", "dist": {"kind": "choice", "values": [11]}},
+        ]))
+        .unwrap();
+        let b = Batch::new(&scenario(1.0), &d, 1).unwrap();
+        let (v, s) = b.scenario_value(4);
+        let v = v.unwrap();
+        assert_eq!(v["faults"][3]["kind"], "total");
+        assert_eq!(v["faults"][3]["onset"].as_f64().unwrap(), s[1]);
+        assert_eq!(v["faults"][0]["kind"], "none");
+        assert!(v["faults"][0].get("onset").is_none());
+        assert_eq!(v["faults"][5]["kind"], "stuck");
+        assert_eq!(s[2], 0.0); // choice of a table records its index
+        assert!(v["substeps"].is_u64());
+        assert_eq!(v["substeps"].as_u64().unwrap() as f64, s[3]);
+        assert_eq!(v["seed"].as_u64().unwrap(), 11);
+        let r = run(&b, 0, 2, 1);
+        assert!(r
+            .records
+            .iter()
+            .all(|x| x.status != RunStatus::Invalid && x.steps > 0));
+    }
+
+    #[test]
+    fn no_dispersions_runs_differ_by_seed_only() {
+        let b = Batch::new(&scenario(1.0), &[], 5).unwrap();
+        let r = run(&b, 0, 3, 2);
+        assert_eq!(r.samples.len(), 0);
+        assert!(r.records.iter().all(|x| x.status == RunStatus::Finished));
+        // different current streams give different energies
+        assert_ne!(r.records[0].energy_sq, r.records[1].energy_sq);
+        // and run i equals a plain simulation of the base scenario with run_seed(5, i)
+        let mut c = config::parse_scenario(&scenario(1.0)).unwrap();
+        c.seed = run_seed(5, 1);
+        let (s, _) = config::run_scenario(&c, false, &|| false).unwrap();
+        assert_eq!(s.energy_sq.to_bits(), r.records[1].energy_sq.to_bits());
+    }
+
+    #[test]
+    fn invalid_values_are_recorded_not_fatal() {
+        let d: Vec<Dispersion> = serde_json::from_value(json!([
+            {"path": "uncertainty", "dist": {"kind": "uniform", "low": -1.0, "high": 1.0}},
+        ]))
+        .unwrap();
+        let b = Batch::new(&scenario(0.5), &d, 2).unwrap();
+        let r = run(&b, 0, 16, 2);
+        let c = r.counts();
+        assert!(c[RunStatus::Invalid as usize] > 0);
+        assert!(c[RunStatus::Finished as usize] > 0);
+        assert_eq!(c.iter().sum::<usize>(), 16);
+        for (rec, s) in r.records.iter().zip(&r.samples) {
+            assert_eq!(rec.status == RunStatus::Invalid, *s <= 0.0);
+        }
+        let (i, m) = &r.messages[0];
+        assert_eq!(r.records[*i as usize].status, RunStatus::Invalid);
+        assert!(m.contains("uncertainty"), "{m}");
+    }
+
+    #[test]
+    fn bad_paths_and_distributions_fail_up_front() {
+        let bad = |d: Value| {
+            let d: Vec<Dispersion> = serde_json::from_value(d).unwrap();
+            Batch::new(&scenario(1.0), &d, 0).unwrap_err().to_string()
+        };
+        let e = bad(
+            json!([{"path": "current.w_meen", "dist": {"kind": "normal", "mean": 0.0, "std": 1.0}}]),
+        );
+        assert!(e.contains("w_meen") && e.contains("w_mean"), "{e}");
+        let e =
+            bad(json!([{"path": "eta0[6]", "dist": {"kind": "normal", "mean": 0.0, "std": 1.0}}]));
+        assert!(e.contains("6 elements"), "{e}");
+        let e =
+            bad(json!([{"path": "eta0", "dist": {"kind": "uniform", "low": 1.0, "high": 0.0}}]));
+        assert!(e.contains("low <= high"), "{e}");
+        let e = bad(json!([{"path": "x]", "dist": {"kind": "choice", "values": [1]}}]));
+        assert!(e.contains("dispersion path"), "{e}");
+        assert!(parse_dispersions(r#"[{"path": "seed", "dist": {"kind": "beta"}}]"#).is_err());
+    }
+
+    #[test]
+    fn logs_only_for_indices_asked_and_cancel() {
+        let b = Batch::new(&scenario(0.5), &disp(), 1).unwrap();
+        let opts = RunOptions {
+            threads: Some(2),
+            log_indices: vec![2, 99],
+        };
+        let ctl = Control::default();
+        let r = b.run(0, 4, &opts, &ctl).unwrap();
+        assert_eq!(ctl.done.load(Ordering::Relaxed), 4);
+        assert_eq!(r.logs.len(), 1);
+        assert_eq!(r.logs[0].0, 2);
+        assert_eq!(r.logs[0].2.len as u64, r.records[2].steps);
+        let ctl = Control::default();
+        ctl.cancel.store(true, Ordering::Relaxed);
+        let r = b.run(0, 4, &opts, &ctl).unwrap();
+        assert!(r.cancelled);
+        assert!(r.records.iter().all(|x| x.status == RunStatus::Interrupted));
+    }
+
+    #[test]
+    fn the_scenario_json_reads_back_exactly() {
+        // a run is reproducible from its JSON (e.g. through Python's `simulate`): needs
+        // correctly rounded float parsing (serde_json's `float_roundtrip`)
+        let b = Batch::new(&scenario(1.0), &disp(), 17).unwrap();
+        for i in 0..300 {
+            let (v, _) = b.scenario_value(i);
+            let direct: ScenarioConfig = serde_json::from_value(v.unwrap()).unwrap();
+            let (js, _) = b.scenario_json(i).unwrap();
+            assert_eq!(config::parse_scenario(&js).unwrap(), direct, "run {i}");
+        }
+    }
+
+    #[test]
+    fn streams_are_independent_of_each_other() {
+        let mut a = run_rng(1, 0);
+        let mut b = run_rng(1, 1);
+        let mut c = run_rng(2, 0);
+        let (x, y, z) = (a.next_u64(), b.next_u64(), c.next_u64());
+        assert!(x != y && x != z && y != z);
+        assert_ne!(run_seed(1, 0), run_seed(1, 1));
+        assert_ne!(run_seed(1, 0), run_seed(2, 0));
+    }
+}

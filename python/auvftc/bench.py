@@ -1,0 +1,243 @@
+"""``auvftc bench``: performance figures of the Rust core, measured in one run on this machine.
+
+(a) open-loop 6-DOF RK4 plant steps/s, Rust (``_core.open_loop``) vs the numpy reference
+    (``reference.simulate_open_loop``), and the ratio;
+(b) closed-loop 6-DOF steps/s (controller + RK4 plant + faults + current; one core), Rust
+    ``simulate`` without log vs the numpy reference closed loop, and the ratio;
+(c) Monte Carlo runs/s and steps/s of the 100 s ellipse scenario (``ellipse-case2`` under the
+    ``paper-faults`` dispersions) on 1 thread and on every core, and the scaling ratio;
+(d) peak resident memory (``getrusage`` maxrss) before and after a large batch, to show that
+    it stays flat in the number of runs.
+
+Every figure is the median of repeats. Targets (SPEC section 7): closed loop >= 200x the numpy
+reference and >= 500 000 steps/s on one core; Monte Carlo scaling >= 1.8x on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from . import _atomic, _core
+from . import reference as ref
+from .montecarlo import dispersions_to_list, paper_faults_preset
+from .paper import paper_scenario
+from .scenario import Scenario
+
+SCENARIO = "ellipse-case2"
+
+
+def _median_time(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    """Median wall time (s) of `repeats` calls of `fn`, and the last call's value."""
+    times = []
+    out = None
+    for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def _maxrss_mib() -> float:
+    """Peak resident set size of this process (MiB); NaN where getrusage is unavailable."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not on Linux/macOS
+        return float("nan")
+    r = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return r / 1024.0 if sys.platform != "darwin" else r / 2**20
+
+
+def _ref_inputs(sc: Scenario) -> dict[str, Any]:
+    """The numpy reference's inputs for a package scenario (ODIN, backstepping)."""
+    vd = sc.vehicle.to_dict()
+    vd.pop("kind")
+    plant = ref.Fossen6(vd)
+    th = sc.thrusters
+    limits = {k: np.asarray(getattr(th, k), dtype=float)
+              for k in ("u_min", "u_max", "rate_min", "rate_max")}
+    c = sc.controller
+    settings = {"eps1": c.eps1, "eps2": c.eps2, "g1": c.g1, "g2": c.g2, "k": c.k,
+                "sigma": c.sigma, "omega_n": c.omega_n, "xi": c.xi,
+                "Gamma": [list(g) for g in c.gamma], "adjust": c.adjust,
+                "fault_compensation": c.fault_compensation, "rho3_max": c.rho3_max,
+                "rho3_leak": c.rho3_leak}
+    return {"plant": plant, "nominal": plant.scaled(sc.uncertainty), "settings": settings,
+            "B": np.asarray(th.b, dtype=float), "limits": limits,
+            "faults": [f.to_dict() for f in sc.faults] or None,
+            "x0": np.concatenate([np.asarray(sc.eta0, float), np.zeros(6)])}
+
+
+def _open_loop_json(sc: Scenario) -> str:
+    d = sc.to_dict()
+    keep = ("vehicle", "thrusters", "faults", "current", "eta0", "nu0", "dt", "substeps", "seed")
+    return json.dumps({k: d[k] for k in keep})
+
+
+def bench_open_loop(sc: Scenario, rust_steps: int, ref_steps: int, repeats: int
+                    ) -> dict[str, float]:
+    """(a) open-loop plant steps/s, Rust vs numpy (same inputs, current from Rust's run)."""
+    rng = np.random.default_rng(0)
+    m = sc.n_thrusters
+    u = rng.uniform(-60.0, 60.0, size=(rust_steps, m))
+    js = _open_loop_json(sc)
+    t_rust, log = _median_time(lambda: _core.open_loop(js, u), repeats)
+    ri = _ref_inputs(sc)
+    vc = np.asarray(log["current"][:ref_steps])
+    t_ref, _ = _median_time(lambda: ref.simulate_open_loop(
+        ri["plant"], ri["x0"], u[:ref_steps], sc.dt, ri["B"], ri["limits"], ri["faults"], vc,
+        sc.substeps), max(1, repeats // 2))
+    rust = rust_steps / t_rust
+    numpy_ = ref_steps / t_ref
+    return {"rust_steps_per_s": rust, "numpy_steps_per_s": numpy_, "ratio": rust / numpy_,
+            "rust_steps": rust_steps, "numpy_steps": ref_steps}
+
+
+def bench_closed_loop(sc: Scenario, ref_seconds: float, repeats: int) -> dict[str, float]:
+    """(b) closed-loop steps/s on one core: Rust simulate (no log) vs the numpy reference."""
+    js = sc.to_json()
+    t_rust, out = _median_time(lambda: _core.simulate(js, False), 3 * repeats)
+    steps = int(out[0]["steps"])
+    # the reference gets the very current the Rust run sees
+    log = _core.simulate(sc.replace(t_final=ref_seconds).to_json(), True)[1]
+    ri = _ref_inputs(sc)
+    n_ref = int(round(ref_seconds / sc.dt))
+    t_ref, _ = _median_time(lambda: ref.simulate_closed_loop(
+        ri["plant"], ri["nominal"], ri["settings"], ref.ellipse, ri["x0"], sc.dt, ref_seconds,
+        ri["limits"], ri["B"], ri["faults"], np.asarray(log["current"][:n_ref]), sc.substeps),
+        max(1, repeats // 2))
+    rust = steps / t_rust
+    numpy_ = n_ref / t_ref
+    return {"rust_steps_per_s": rust, "numpy_steps_per_s": numpy_, "ratio": rust / numpy_,
+            "rust_steps": steps, "numpy_steps": n_ref, "rust_run_s": t_rust}
+
+
+def bench_monte_carlo(sc: Scenario, n_runs: int, repeats: int) -> dict[str, Any]:
+    """(c) Monte Carlo throughput on 1 thread and on every core, and the scaling."""
+    sj = sc.to_json()
+    dj = json.dumps(dispersions_to_list(paper_faults_preset(sc)))
+    cores = os.cpu_count() or 1
+    out: dict[str, Any] = {"scenario": sc.name, "t_final_s": sc.t_final, "n_runs": n_runs,
+                           "cores": cores}
+    # 1 thread and all cores alternate, so that a disturbance hits both alike
+    times: dict[str, list[float]] = {"1_thread": [], "all_cores": []}
+    steps = 0
+    for _ in range(max(1, repeats)):
+        for label, threads in (("1_thread", 1), ("all_cores", cores)):
+            t0 = time.perf_counter()
+            r = _core.monte_carlo(sj, dj, n_runs, 1, threads=threads)
+            times[label].append(time.perf_counter() - t0)
+            steps = int(np.sum(r["steps"]))
+    for label, threads in (("1_thread", 1), ("all_cores", cores)):
+        t = statistics.median(times[label])
+        out[label] = {"threads": threads, "runs_per_s": n_runs / t, "steps_per_s": steps / t,
+                      "wall_s": t}
+    out["scaling"] = out["all_cores"]["runs_per_s"] / out["1_thread"]["runs_per_s"]
+    return out
+
+
+def bench_memory(sc: Scenario, small: int, large: int) -> dict[str, float]:
+    """(d) peak RSS after a small batch, after a `large / small` times larger one, and after a
+    second large one (1 s runs, no logs). Run first, so that the other parts' allocations do
+    not hide growth."""
+    short = sc.replace(t_final=1.0)
+    sj = short.to_json()
+    dj = json.dumps(dispersions_to_list(paper_faults_preset(short)))
+    _core.monte_carlo(sj, dj, small, 2)
+    before = _maxrss_mib()
+    t0 = time.perf_counter()
+    r = _core.monte_carlo(sj, dj, large, 2)
+    wall = time.perf_counter() - t0
+    after = _maxrss_mib()
+    del r
+    r = _core.monte_carlo(sj, dj, large, 3)
+    again = _maxrss_mib()
+    result_bytes = sum(v.nbytes for v in r.values() if isinstance(v, np.ndarray))
+    full_log_rows = int(round(sc.t_final / sc.dt))
+    log_width = sum(a.shape[1] if a.ndim == 2 else (a.shape[1] * a.shape[2] if a.ndim == 3
+                                                    else 1)
+                    for a in _core.simulate(short.to_json(), True)[1].values())
+    return {"small_runs": small, "large_runs": large, "maxrss_before_mib": before,
+            "maxrss_after_mib": after, "growth_mib": after - before,
+            "maxrss_after_second_large_mib": again,
+            "growth_bytes_per_extra_run": (after - before) * 2**20 / max(1, large - small),
+            "result_arrays_mib": result_bytes / 2**20,
+            "result_bytes_per_run": result_bytes / large,
+            "full_log_mib_per_100s_run": full_log_rows * log_width * 8 / 2**20,
+            "large_batch_wall_s": wall}
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quick", action="store_true", help="a ~20 s version (fewer repeats/runs)")
+    p.add_argument("--json", default=None, metavar="FILE", help="also save the figures (JSON)")
+
+
+def _line(label: str, value: str) -> str:
+    return f"  {label:46s} {value}"
+
+
+def run(args: argparse.Namespace) -> int:
+    quick = bool(args.quick)
+    repeats = 3 if quick else 5
+    sc = paper_scenario(SCENARIO)
+    t_start = time.perf_counter()
+    info = {"python": platform.python_version(), "numpy": np.__version__,
+            "machine": platform.machine(), "cores": os.cpu_count(),
+            "auvftc": _core.__version__, "quick": quick}
+    mem = bench_memory(sc, 200 if quick else 1000, 4000 if quick else 20000)
+    ol = bench_open_loop(sc, 20000 if quick else 50000, 100 if quick else 300, repeats)
+    cl = bench_closed_loop(sc, 1.0 if quick else 3.0, repeats)
+    mc = bench_monte_carlo(sc, 16 if quick else 64, 2 if quick else 5)
+    total = time.perf_counter() - t_start
+    print(f"auvftc bench ({'quick' if quick else 'full'}): python {info['python']}, numpy "
+          f"{info['numpy']}, {info['cores']} cores, {info['machine']}; medians of repeats")
+    print("(a) open loop, 6-DOF RK4 plant + thrusters + faults + current")
+    print(_line("Rust _core.open_loop", f"{ol['rust_steps_per_s']:12,.0f} steps/s"))
+    print(_line("numpy reference.simulate_open_loop",
+                f"{ol['numpy_steps_per_s']:12,.0f} steps/s"))
+    print(_line("ratio", f"{ol['ratio']:12,.0f} x"))
+    print("(b) closed loop, 6-DOF, controller + RK4 + faults + current, one core")
+    print(_line(f"Rust simulate ({SCENARIO}, 100 s, no log)",
+                f"{cl['rust_steps_per_s']:12,.0f} steps/s  (target >= 500,000: "
+                f"{'met' if cl['rust_steps_per_s'] >= 5e5 else 'NOT met'})"))
+    print(_line(f"numpy reference ({cl['numpy_steps']} steps)",
+                f"{cl['numpy_steps_per_s']:12,.0f} steps/s"))
+    print(_line("ratio", f"{cl['ratio']:12,.0f} x  (target >= 200: "
+                f"{'met' if cl['ratio'] >= 200 else 'NOT met'})"))
+    print(f"(c) Monte Carlo, {SCENARIO} 100 s under paper-faults, {mc['n_runs']} runs")
+    for label in ("1_thread", "all_cores"):
+        m = mc[label]
+        print(_line(f"{m['threads']} thread(s)", f"{m['runs_per_s']:12,.1f} runs/s "
+                    f"{m['steps_per_s']:12,.0f} steps/s"))
+    print(_line("scaling", f"{mc['scaling']:12.2f} x  (target >= 1.8 on 2 cores: "
+                f"{'met' if mc['scaling'] >= 1.8 else 'NOT met'})"))
+    print("(d) peak memory (maxrss), 1 s runs without logs")
+    print(_line(f"after {mem['small_runs']} runs", f"{mem['maxrss_before_mib']:10.1f} MiB"))
+    print(_line(f"after {mem['large_runs']} runs",
+                f"{mem['maxrss_after_mib']:10.1f} MiB  (growth {mem['growth_mib']:.1f} MiB; "
+                f"result arrays {mem['result_arrays_mib']:.1f} MiB = "
+                f"{mem['result_bytes_per_run']:.0f} B/run)"))
+    print(_line(f"after another {mem['large_runs']} runs",
+                f"{mem['maxrss_after_second_large_mib']:10.1f} MiB  (no accumulation; growth "
+                f"above = {mem['growth_bytes_per_extra_run']:.0f} B per extra run)"))
+    print(_line("a full log of one 100 s run would be",
+                f"{mem['full_log_mib_per_100s_run']:10.1f} MiB"))
+    print(f"total bench time {total:.1f} s")
+    if args.json:
+        figures = {"info": info, "open_loop": ol, "closed_loop": cl, "monte_carlo": mc,
+                   "memory": mem, "bench_seconds": total}
+        _atomic.write_text(args.json, json.dumps(figures, indent=2))
+        print(f"saved {args.json}")
+    return 0
+
+
+__all__ = ["add_arguments", "bench_closed_loop", "bench_memory", "bench_monte_carlo",
+           "bench_open_loop", "run"]
