@@ -47,6 +47,7 @@ import numpy as np
 
 from . import _atomic, _core
 from .faults import Eq27, NoFault
+from .results import ArrayAccess
 from .scenario import Scenario, scenario_from
 
 #: Names of the run statuses, indexed by the ``status_code`` array.
@@ -219,7 +220,7 @@ def describe(values: Any) -> dict[str, float]:
             "max": float(x.max())}
 
 
-class MonteCarloResult:
+class MonteCarloResult(ArrayAccess):
     """The runs of a study, one row per run, in index order.
 
     Arrays (``result["energy_sq"]`` or ``result.energy_sq``): index, status_code (int8 into
@@ -272,12 +273,6 @@ class MonteCarloResult:
         if name == "status":
             return self.status
         return self.arrays[name]
-
-    def __getattr__(self, name: str) -> Any:
-        arrays = self.__dict__.get("arrays", {})
-        if name in arrays:
-            return arrays[name]
-        raise AttributeError(name)
 
     def __len__(self) -> int:
         return self.n_runs

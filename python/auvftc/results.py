@@ -15,7 +15,22 @@ from .scenario import Scenario, scenario_from
 DOF_NAMES_6 = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
-class Result:
+class ArrayAccess:
+    """Named arrays as items and attributes (``obj["z1"]``, ``obj.z1``) from ``self.arrays``."""
+
+    arrays: Dict[str, np.ndarray]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.arrays[name]
+
+    def __getattr__(self, name: str) -> Any:
+        arrays = self.__dict__.get("arrays", {})
+        if name in arrays:
+            return arrays[name]
+        raise AttributeError(name)
+
+
+class Result(ArrayAccess):
     """One run: arrays (``result.t``, ``result.eta``, ``result["z1"]`` ...), ``summary``
     metrics, and ``status`` ("finished", "diverged", "interrupted") with ``status_info``.
 
@@ -43,15 +58,6 @@ class Result:
     @property
     def dof_names(self) -> tuple:
         return DOF_NAMES_6 if self.scenario.n_dof == 6 else ("yaw",)
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.arrays[name]
-
-    def __getattr__(self, name: str) -> Any:
-        arrays = self.__dict__.get("arrays", {})
-        if name in arrays:
-            return arrays[name]
-        raise AttributeError(name)
 
     def __repr__(self) -> str:
         return (f"Result({self.scenario.name!r}, {self.status_info['message']}, "
@@ -104,4 +110,4 @@ def simulate(scenario: Union[Scenario, str, Path, Dict[str, Any]], log: bool = T
     return Result(sc, summary, arrays)
 
 
-__all__ = ["DOF_NAMES_6", "Result", "simulate"]
+__all__ = ["ArrayAccess", "DOF_NAMES_6", "Result", "simulate"]

@@ -40,6 +40,14 @@ impl AuvError {
     }
 }
 
+/// The message of a caught panic payload (`std::panic::catch_unwind`).
+pub fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
 /// Result alias of the core.
 pub type Result<T> = std::result::Result<T, AuvError>;
 

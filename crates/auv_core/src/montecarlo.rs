@@ -709,11 +709,7 @@ impl Batch {
                     (rec, samples, msg)
                 }
                 Err(p) => {
-                    let what = p
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| p.downcast_ref::<String>().cloned())
-                        .unwrap_or_else(|| "unknown panic".into());
+                    let what = crate::error::panic_message(p.as_ref());
                     let samples = self.scenario_value(index).1;
                     (
                         RunRecord::empty(index, RunStatus::Error),

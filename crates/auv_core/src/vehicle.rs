@@ -176,18 +176,7 @@ pub fn gvect(
     r_b: &Vector3<f64>,
     eta: &Vector6<f64>,
 ) -> Vector6<f64> {
-    let (sphi, cphi) = eta[3].sin_cos();
-    let (sth, cth) = eta[4].sin_cos();
-    let (xg, yg, zg) = (r_g[0], r_g[1], r_g[2]);
-    let (xb, yb, zb) = (r_b[0], r_b[1], r_b[2]);
-    Vector6::new(
-        (w - b) * sth,
-        -(w - b) * cth * sphi,
-        -(w - b) * cth * cphi,
-        -(yg * w - yb * b) * cth * cphi + (zg * w - zb * b) * cth * sphi,
-        (zg * w - zb * b) * sth + (xg * w - xb * b) * cth * cphi,
-        -(xg * w - xb * b) * cth * sphi - (yg * w - yb * b) * sth,
-    )
+    gvect_trig(w, b, r_g, r_b, &kinematics::Trig::of(eta))
 }
 
 /// [`gvect`] from precomputed sin/cos of the Euler angles.
