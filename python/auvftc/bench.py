@@ -185,6 +185,18 @@ def _line(label: str, value: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    # numpy's OpenBLAS keeps worker threads spinning after each BLAS call; on a 2-core machine
+    # they steal a core from the Rust loop being timed (perf showed 12 % of the samples in
+    # blas_thread_server). The thread count is fixed when numpy loads, so re-run in a child
+    # process with one BLAS thread unless the caller chose a value.
+    if "OPENBLAS_NUM_THREADS" not in os.environ and not os.environ.get("AUVFTC_BENCH_CHILD"):
+        import subprocess
+
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1", AUVFTC_BENCH_CHILD="1")
+        argv = [sys.executable, "-m", "auvftc.cli", "bench"] + (["--quick"] if args.quick else [])
+        if getattr(args, "json", None):
+            argv += ["--json", str(args.json)]
+        return subprocess.call(argv, env=env)
     quick = bool(args.quick)
     repeats = 3 if quick else 5
     sc = paper_scenario(SCENARIO)

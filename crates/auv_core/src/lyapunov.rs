@@ -78,6 +78,20 @@ pub fn dsgn_eps(z: f64, eps: f64) -> f64 {
     }
 }
 
+/// (sgn_ε(z), d sgn_ε/dz) together, sharing the trigonometric functions (two sin_cos
+/// instead of five calls): the controller's per-step form of Eq. 13.
+#[inline]
+pub fn sgn_eps_and_derivative(z: f64, eps: f64) -> (f64, f64) {
+    if z.abs() >= eps {
+        (z.signum(), 0.0)
+    } else {
+        let th = FRAC_PI_2 * (z - eps) / eps;
+        let (s_th, c_th) = th.sin_cos();
+        let (s_in, c_in) = (FRAC_PI_2 * c_th).sin_cos();
+        (s_in, c_in * FRAC_PI_2 * (-s_th) * (FRAC_PI_2 / eps))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -156,6 +170,15 @@ mod tests {
             for n in 0..=3 {
                 prop_assert!(p(n, z, 0.3, k).is_finite());
             }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn combined_form_matches(z in -2.0f64..2.0, eps in 0.01f64..1.0) {
+            let (s, d) = sgn_eps_and_derivative(z, eps);
+            prop_assert!((s - sgn_eps(z, eps)).abs() < 1e-15);
+            prop_assert!((d - dsgn_eps(z, eps)).abs() < 1e-12 * (1.0 + d.abs()));
         }
     }
 

@@ -277,7 +277,11 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             max_cmd = max_cmd.max(out.u_star.abs().max());
             max_u = max_u.max(out.u.abs().max());
             max_app = max_app.max(applied.abs().max());
-            e32 += applied.iter().map(|a| a.abs().powf(1.5)).sum::<f64>() * dt;
+            e32 += applied
+                .iter()
+                .map(|a| a.abs() * a.abs().sqrt())
+                .sum::<f64>()
+                * dt;
             e2 += applied.norm_squared() * dt;
             let z1 = out.z1;
             let inside = (0..N).all(|i| z1[i].abs() <= self.region[i]);

@@ -9,7 +9,7 @@
 
 use super::{ControlOutput, Controller};
 use crate::error::{check_non_negative, check_positive, check_vec, AuvError, Result};
-use crate::lyapunov::{dsgn_eps, p_all, sgn_eps};
+use crate::lyapunov::{p_all, sgn_eps, sgn_eps_and_derivative};
 use crate::reference::ReferenceModel;
 use crate::thrusters::ThrusterArray;
 use crate::vehicle::Vehicle;
@@ -313,8 +313,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         for i in 0..N {
             let [p0, p1, p2, p3] = p_all(z1[i], self.eps1[i], k);
             let _ = p0;
-            let s1 = sgn_eps(z1[i], self.eps1[i]);
-            let s1p = dsgn_eps(z1[i], self.eps1[i]);
+            let (s1, s1p) = sgn_eps_and_derivative(z1[i], self.eps1[i]);
             let a = k * p3 + p2;
             let ap = (k * k * p3 + 2.0 * k * p2 + p1) * z1[i].signum();
             let c = self.eps2[i] + self.sigma[i];
@@ -406,9 +405,11 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
                 self.rho_hat[3] += gm[3].component_mul(&minv_eta_g) * (dt * law_final.phi);
             }
             FaultCompensation::AppliedBound => {
-                let m_eta_inv = j * (self.nominal.mass_inv() * j.transpose());
+                // only the diagonal of M̂_η⁻¹ = J M̂⁻¹ J^T is needed: (J M̂⁻¹ J^T)_ii = J_i· M̂⁻¹ J_i·^T
+                let jm = j * self.nominal.mass_inv();
                 for i in 0..N {
-                    let drive = g_adapt[i] * phi_eta[i] * m_eta_inv[(i, i)];
+                    let m_eta_inv_ii = jm.row(i).dot(&j.row(i));
+                    let drive = g_adapt[i] * phi_eta[i] * m_eta_inv_ii;
                     let r = self.rho_hat[3][i]
                         + dt * (gm[3][i] * drive - st.rho3_leak * self.rho_hat[3][i]);
                     self.rho_hat[3][i] = r.clamp(0.0, st.rho3_max);
