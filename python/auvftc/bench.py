@@ -103,8 +103,10 @@ def bench_open_loop(sc: Scenario, rust_steps: int, ref_steps: int, repeats: int
 
 def bench_closed_loop(sc: Scenario, ref_seconds: float, repeats: int) -> dict[str, float]:
     """(b) closed-loop steps/s on one core: Rust simulate (no log) vs the numpy reference."""
-    js = sc.to_json()
-    t_rust, out = _median_time(lambda: _core.simulate(js, False), 3 * repeats)
+    # 1000 s of simulated time (10^5 steps) per timed call: long enough that the machine's
+    # noise averages out within a call and the per-call overhead (~0.6 ms) is negligible
+    js = sc.replace(t_final=max(sc.t_final, 1000.0)).to_json()
+    t_rust, out = _median_time(lambda: _core.simulate(js, False), 2 * repeats)
     steps = int(out[0]["steps"])
     # the reference gets the very current the Rust run sees
     log = _core.simulate(sc.replace(t_final=ref_seconds).to_json(), True)[1]
@@ -217,7 +219,7 @@ def run(args: argparse.Namespace) -> int:
                 f"{ol['numpy_steps_per_s']:12,.0f} steps/s"))
     print(_line("ratio", f"{ol['ratio']:12,.0f} x"))
     print("(b) closed loop, 6-DOF, controller + RK4 + faults + current, one core")
-    print(_line(f"Rust simulate ({SCENARIO}, 100 s, no log)",
+    print(_line(f"Rust simulate ({SCENARIO}, 1000 s, no log)",
                 f"{cl['rust_steps_per_s']:12,.0f} steps/s  (target >= 500,000: "
                 f"{'met' if cl['rust_steps_per_s'] >= 5e5 else 'NOT met'})"))
     print(_line(f"numpy reference ({cl['numpy_steps']} steps)",
