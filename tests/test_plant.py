@@ -124,3 +124,21 @@ def test_nan_state_in_derivative_is_an_exception():
                                np.zeros(6), np.zeros(3))
     with pytest.raises(auvftc.ParameterError, match="tau"):
         _core.plant_derivative(vj, np.zeros(6), np.zeros(6), np.zeros(5), np.zeros(3))
+
+
+def test_python_open_loop_wrapper_and_npz(tmp_path):
+    u = np.full((200, 8), 50.0)
+    r = auvftc.simulate_open_loop(auvftc.Fossen6Vehicle.odin(), auvftc.Thrusters.odin(), u,
+                                  eta0=[0.0] * 6, faults=[auvftc.TotalFailure(onset=1.0)]
+                                  + [auvftc.NoFault()] * 7, current=auvftc.Current(), seed=5)
+    assert r.status == "finished"
+    for name in ("t", "eta", "nu", "tau", "u_cmd", "u_applied", "K", "current"):
+        assert len(r[name]) == 200
+    assert r.K[150, 0] == 1.0 and r.K[50, 0] == 0.0
+    assert r.x_final.shape == (12,)
+    path = r.save(tmp_path / "ol")
+    with np.load(path) as z:
+        np.testing.assert_array_equal(z["eta"], r.eta)
+    with pytest.raises(auvftc.ParameterError, match="u_cmd"):
+        auvftc.simulate_open_loop(auvftc.Fossen6Vehicle.odin(), auvftc.Thrusters.odin(),
+                                  np.zeros(8), eta0=[0.0] * 6)

@@ -21,7 +21,7 @@ from .faults import (
     TotalFailure,
 )
 from .paper import PAPER_MAX_ABS_Z1, PAPER_SCENARIOS, paper_scenario
-from .results import Result, simulate
+from .results import OpenLoopResult, Result, simulate, simulate_open_loop
 from .scenario import (
     Backstepping,
     ComputedTorque,
@@ -59,8 +59,9 @@ def monte_carlo(*args, **kwargs):
 __all__ = [
     "Backstepping", "ComputedTorque", "Constant", "ConstantLoss", "Current", "Ellipse", "Eq26",
     "Eq27", "FaultProfile", "FigureEight", "Fossen6Vehicle", "Intermittent", "InternalError",
-    "NoFault", "PAPER_MAX_ABS_Z1", "PAPER_SCENARIOS", "ParameterError", "RegionPotential",
+    "NoFault", "OpenLoopResult", "PAPER_MAX_ABS_Z1", "PAPER_SCENARIOS", "ParameterError",
+    "RegionPotential",
     "Result", "Sampled", "Scenario", "ScenarioError", "SingularityError", "Stuck", "Thrusters",
     "TotalFailure", "UnsupportedError", "YawExp", "YawTwoStep", "YawVehicle", "monte_carlo",
-    "paper_scenario", "plot", "simulate",
+    "paper_scenario", "plot", "simulate", "simulate_open_loop",
 ]

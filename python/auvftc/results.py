@@ -110,4 +110,63 @@ def simulate(scenario: Union[Scenario, str, Path, Dict[str, Any]], log: bool = T
     return Result(sc, summary, arrays)
 
 
-__all__ = ["ArrayAccess", "DOF_NAMES_6", "Result", "simulate"]
+class OpenLoopResult(ArrayAccess):
+    """An open-loop run (the plant alone): arrays t (s), eta, nu (state at the start of each
+    step), tau (N, N m), u_cmd, u_applied (N, per thruster), K (loss of effectiveness),
+    current (NED, m/s); ``x_final`` = [eta, nu] after the last step; ``status``."""
+
+    def __init__(self, arrays: Dict[str, Any], config: Dict[str, Any]):
+        arrays = dict(arrays)
+        self.status_info: Dict[str, Any] = dict(arrays.pop("status"))
+        self.x_final: np.ndarray = np.asarray(arrays.pop("x_final"))
+        self.arrays: Dict[str, np.ndarray] = arrays
+        self.config = config
+
+    @property
+    def status(self) -> str:
+        return str(self.status_info["status"])
+
+    def save(self, path: Union[str, Path]) -> Path:
+        """Save to ``.npz`` (written atomically), with the configuration as JSON metadata."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(".npz")
+        meta = json.dumps({"config": self.config, "status": self.status_info})
+
+        def write(f: Any) -> None:
+            np.savez_compressed(f, __meta__=np.array(meta), x_final=self.x_final, **self.arrays)
+
+        _atomic.write_with(path, write)
+        return path
+
+
+def simulate_open_loop(vehicle: Any, thrusters: Any, u_cmd: Any, eta0: Any, nu0: Any = (),
+                       faults: Any = (), current: Any = None, dt: float = 0.01,
+                       substeps: int = 1, seed: int = 0) -> OpenLoopResult:
+    """The plant alone under a thrust-command sequence, in the Rust core.
+
+    vehicle: ``Fossen6Vehicle`` or ``YawVehicle``; thrusters: ``Thrusters`` (B and limits: the
+    thrusters saturate in amplitude and rate); u_cmd: (steps, thrusters) commands (N), one row
+    per interval dt (s); eta0, nu0: initial state; faults: one profile per thruster; current:
+    ``Current`` (default none). The GIL is released while the core runs.
+    """
+    from .scenario import Current, _check_finite_tree
+
+    cur = current if current is not None else Current.none()
+    cfg = {"vehicle": vehicle.to_dict(), "thrusters": thrusters.to_dict(),
+           "faults": [p.to_dict() for p in faults], "current": cur.to_dict(),
+           "eta0": [float(x) for x in eta0], "nu0": [float(x) for x in nu0], "dt": float(dt),
+           "substeps": int(substeps), "seed": int(seed)}
+    cfg["current"].pop("kind", None)
+    _check_finite_tree(cfg, "")
+    u = np.ascontiguousarray(np.asarray(u_cmd, dtype=float))
+    if u.ndim != 2:
+        raise _core.ParameterError(
+            f"invalid parameter `u_cmd` = an array of shape {u.shape}: expected shape "
+            f"(steps, {thrusters.count})")
+    out = _core.open_loop(json.dumps(cfg), u)
+    return OpenLoopResult(out, cfg)
+
+
+__all__ = ["ArrayAccess", "DOF_NAMES_6", "OpenLoopResult", "Result", "simulate",
+           "simulate_open_loop"]
