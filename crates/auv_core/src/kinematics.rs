@@ -17,20 +17,7 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 #[allow(non_snake_case)]
 #[inline]
 pub fn Rzyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
-    let (sphi, cphi) = phi.sin_cos();
-    let (sth, cth) = theta.sin_cos();
-    let (spsi, cpsi) = psi.sin_cos();
-    Matrix3::new(
-        cpsi * cth,
-        -spsi * cphi + cpsi * sth * sphi,
-        spsi * sphi + cpsi * cphi * sth,
-        spsi * cth,
-        cpsi * cphi + sphi * sth * spsi,
-        -cpsi * sphi + sth * spsi * cphi,
-        -sth,
-        cth * sphi,
-        cth * cphi,
-    )
+    Trig::of_angles(phi, theta, psi).rzyx()
 }
 
 /// Angular-velocity transformation T_θ(φ, θ): [φ̇, θ̇, ψ̇] = T ω (Fossen 2011, Eq. 2.29).
@@ -38,45 +25,14 @@ pub fn Rzyx(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
 #[allow(non_snake_case)]
 #[inline]
 pub fn Tzyx(phi: f64, theta: f64) -> Result<Matrix3<f64>> {
-    let (sphi, cphi) = phi.sin_cos();
-    let (sth, cth) = theta.sin_cos();
-    if cth.abs() < COS_THETA_MIN || !cth.is_finite() {
-        return Err(AuvError::Singular {
-            theta,
-            margin: COS_THETA_MIN,
-        });
-    }
-    let tth = sth / cth;
-    Ok(Matrix3::new(
-        1.0,
-        sphi * tth,
-        cphi * tth,
-        0.0,
-        cphi,
-        -sphi,
-        0.0,
-        sphi / cth,
-        cphi / cth,
-    ))
+    Trig::of_angles(phi, theta, 0.0).tzyx(theta)
 }
 
 /// Inverse of `Tzyx`, defined everywhere: ω = T⁻¹ [φ̇, θ̇, ψ̇] (Fossen 2011, Eq. 2.28).
 #[allow(non_snake_case)]
 #[inline]
 pub fn Tzyx_inv(phi: f64, theta: f64) -> Matrix3<f64> {
-    let (sphi, cphi) = phi.sin_cos();
-    let (sth, cth) = theta.sin_cos();
-    Matrix3::new(
-        1.0,
-        0.0,
-        -sth,
-        0.0,
-        cphi,
-        cth * sphi,
-        0.0,
-        -sphi,
-        cth * cphi,
-    )
+    Trig::of_angles(phi, theta, 0.0).tzyx_inv()
 }
 
 #[inline]
@@ -106,39 +62,11 @@ pub fn J_inv(eta: &Vector6<f64>) -> Matrix6<f64> {
 /// J̇(η, ν) = diag(R S(ω), Ṫ_θ), with Ṫ = ∂T/∂φ φ̇ + ∂T/∂θ θ̇ and [φ̇, θ̇, ψ̇] = T ω.
 #[allow(non_snake_case)]
 pub fn J_dot(eta: &Vector6<f64>, nu: &Vector6<f64>) -> Result<Matrix6<f64>> {
-    let (phi, theta) = (eta[3], eta[4]);
+    let tr = Trig::of(eta);
+    let t = tr.tzyx(eta[4])?;
     let omega = Vector3::new(nu[3], nu[4], nu[5]);
-    let t = Tzyx(phi, theta)?;
-    let rates = t * omega;
-    let (sphi, cphi) = phi.sin_cos();
-    let (sth, cth) = theta.sin_cos();
-    let tth = sth / cth;
-    let c2 = cth * cth;
-    let dt_dphi = Matrix3::new(
-        0.0,
-        cphi * tth,
-        -sphi * tth,
-        0.0,
-        -sphi,
-        -cphi,
-        0.0,
-        cphi / cth,
-        -sphi / cth,
-    );
-    let dt_dtheta = Matrix3::new(
-        0.0,
-        sphi / c2,
-        cphi / c2,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        sphi * sth / c2,
-        cphi * sth / c2,
-    );
-    let t_dot = dt_dphi * rates[0] + dt_dtheta * rates[1];
-    let r_dot = Rzyx(phi, theta, eta[5]) * skew(&omega);
-    Ok(block_diag(&r_dot, &t_dot))
+    let r_dot = tr.rzyx() * skew(&omega);
+    Ok(block_diag(&r_dot, &tr.tzyx_dot(&(t * omega))))
 }
 
 /// sin/cos of the Euler angles, computed once and shared by R, T, T⁻¹, J̇ and g(η).
@@ -156,9 +84,15 @@ impl Trig {
     /// From η = [.., φ, θ, ψ].
     #[inline]
     pub fn of(eta: &Vector6<f64>) -> Self {
-        let (sphi, cphi) = eta[3].sin_cos();
-        let (sth, cth) = eta[4].sin_cos();
-        let (spsi, cpsi) = eta[5].sin_cos();
+        Self::of_angles(eta[3], eta[4], eta[5])
+    }
+
+    /// From the three angles (rad).
+    #[inline]
+    pub fn of_angles(phi: f64, theta: f64, psi: f64) -> Self {
+        let (sphi, cphi) = phi.sin_cos();
+        let (sth, cth) = theta.sin_cos();
+        let (spsi, cpsi) = psi.sin_cos();
         Trig {
             sphi,
             cphi,
@@ -167,6 +101,43 @@ impl Trig {
             spsi,
             cpsi,
         }
+    }
+
+    /// Ṫ_θ = ∂T/∂φ φ̇ + ∂T/∂θ θ̇ for the Euler-angle rates `rates` = [φ̇, θ̇, ψ̇].
+    #[inline]
+    pub fn tzyx_dot(&self, rates: &Vector3<f64>) -> Matrix3<f64> {
+        let Trig {
+            sphi,
+            cphi,
+            sth,
+            cth,
+            ..
+        } = *self;
+        let tth = sth / cth;
+        let c2 = cth * cth;
+        let dt_dphi = Matrix3::new(
+            0.0,
+            cphi * tth,
+            -sphi * tth,
+            0.0,
+            -sphi,
+            -cphi,
+            0.0,
+            cphi / cth,
+            -sphi / cth,
+        );
+        let dt_dtheta = Matrix3::new(
+            0.0,
+            sphi / c2,
+            cphi / c2,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            sphi * sth / c2,
+            cphi * sth / c2,
+        );
+        dt_dphi * rates[0] + dt_dtheta * rates[1]
     }
 
     /// R_zyx (same as [`Rzyx`]).
@@ -260,39 +231,7 @@ pub fn J_all(
     let j = block_diag(&r, &t);
     let j_inv = block_diag(&r.transpose(), &tr.tzyx_inv());
     let omega = Vector3::new(nu[3], nu[4], nu[5]);
-    let rates = t * omega;
-    let Trig {
-        sphi,
-        cphi,
-        sth,
-        cth,
-        ..
-    } = tr;
-    let tth = sth / cth;
-    let c2 = cth * cth;
-    let dt_dphi = Matrix3::new(
-        0.0,
-        cphi * tth,
-        -sphi * tth,
-        0.0,
-        -sphi,
-        -cphi,
-        0.0,
-        cphi / cth,
-        -sphi / cth,
-    );
-    let dt_dtheta = Matrix3::new(
-        0.0,
-        sphi / c2,
-        cphi / c2,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        sphi * sth / c2,
-        cphi * sth / c2,
-    );
-    let t_dot = dt_dphi * rates[0] + dt_dtheta * rates[1];
+    let t_dot = tr.tzyx_dot(&(t * omega));
     let v1 = Vector3::new(nu[0], nu[1], nu[2]);
     // J̇ν = [R S(ω) v1, Ṫ ω]
     let top = r * omega.cross(&v1);
