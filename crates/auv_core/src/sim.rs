@@ -47,9 +47,13 @@ impl Status {
     pub fn message(&self) -> String {
         match self {
             Status::Finished => "finished".into(),
-            Status::Diverged { t, quantity, value } => {
-                format!("diverged at t = {t:.2} s: {quantity} = {value:e} left its range")
-            }
+            Status::Diverged { t, quantity, value } => match quantity.split_once("; ") {
+                // the quantity may carry context after "; " (the attitude at the time)
+                Some((q, ctx)) => {
+                    format!("diverged at t = {t:.2} s: {q} = {value:e} left its range ({ctx})")
+                }
+                None => format!("diverged at t = {t:.2} s: {quantity} = {value:e} left its range"),
+            },
             Status::Interrupted { t } => format!("interrupted at t = {t:.2} s"),
         }
     }
@@ -248,7 +252,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             if let Some((i, v)) = first_bad(&out.u_star, self.limits.max_command) {
                 status = Status::Diverged {
                     t,
-                    quantity: format!("u_cmd[{i}] (thrust command, N)"),
+                    quantity: format!("u_cmd[{i}] (thrust command, N){}", attitude_context(&x.eta)),
                     value: v,
                 };
                 break;
@@ -256,7 +260,10 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             if let Some((i, v)) = first_bad(&out.u, self.limits.max_command) {
                 status = Status::Diverged {
                     t,
-                    quantity: format!("u[{i}] (thrust after constraint handling, N)"),
+                    quantity: format!(
+                        "u[{i}] (thrust after constraint handling, N){}",
+                        attitude_context(&x.eta)
+                    ),
                     value: v,
                 };
                 break;
@@ -473,6 +480,20 @@ fn check_state<const N: usize>(l: &DivergenceLimits, x: &PlantState<N>, t: f64) 
         }
     }
     None
+}
+
+/// For a 6-DOF vehicle, the attitude when a command blew up (often the cause: the pitch runs
+/// off towards the Euler singularity first), e.g. "; roll 3.1°, pitch -70.2°".
+fn attitude_context<const N: usize>(eta: &SVector<f64, N>) -> String {
+    if N == 6 {
+        format!(
+            "; roll {:.1}°, pitch {:.1}°",
+            eta[3].to_degrees(),
+            eta[4].to_degrees()
+        )
+    } else {
+        String::new()
+    }
 }
 
 fn diverged_from_error<const N: usize>(t: f64, e: &AuvError, eta: &SVector<f64, N>) -> Status {
