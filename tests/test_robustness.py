@@ -273,13 +273,19 @@ def _interrupt_after(seconds: float) -> threading.Timer:
 
 @pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
 def test_ctrl_c_returns_control_promptly() -> None:
-    long = auvftc.paper_scenario("ellipse-case1").replace(t_final=1e5)  # ~10^7 steps, minutes
-    t0 = time.perf_counter()
-    timer = _interrupt_after(0.3)
-    with pytest.raises(KeyboardInterrupt):
-        auvftc.simulate(long, log=False)
-    timer.cancel()
-    assert time.perf_counter() - t0 < 2.0
+    long = auvftc.paper_scenario("ellipse-case1").replace(t_final=1e5)  # ~10^7 steps, ~20 s
+    # a process started in the background of a non-interactive shell inherits SIGINT ignored,
+    # and then Python installs no KeyboardInterrupt handler: install it for this test
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        t0 = time.perf_counter()
+        timer = _interrupt_after(0.3)
+        with pytest.raises(KeyboardInterrupt):
+            auvftc.simulate(long, log=False)
+        timer.cancel()
+        assert time.perf_counter() - t0 < 2.0
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_interrupted_write_leaves_no_file(tmp_path) -> None:
