@@ -99,6 +99,7 @@ def test_commanded_thrust_respects_eq22(name):
     outside_u = np.any((r.u < lo - 1e-6) | (r.u > hi + 1e-6), axis=1)
     outside_star = np.any((r.u_cmd < lo - 1e-9) | (r.u_cmd > hi + 1e-9), axis=1)
     assert outside_u.sum() == r.summary["u_limit_violations"]
+    np.testing.assert_array_equal(outside_u, r.clip_acted > 0)
     assert outside_star.sum() == r.summary["constraint_active_steps"]
     # the adjustment leaves the final clip acting on a small fraction of the steps ...
     assert outside_u.mean() < 0.05
@@ -109,10 +110,10 @@ def test_commanded_thrust_respects_eq22(name):
     clip_star = np.clip(r.u_cmd, lo, hi)
     np.testing.assert_allclose(r.u - clip_star, (r.u_cmd - clip_star) @ (np.eye(8) - P).T,
                                atol=1e-8)
-    # the adjustment removes most of the violation of the law's raw output
+    # the adjustment removes almost all of the violation of the law's raw output
     excess_u = np.linalg.norm(r.u - np.clip(r.u, lo, hi), axis=1).sum()
     excess_star = np.linalg.norm(r.u_cmd - clip_star, axis=1).sum()
-    assert excess_u < 0.5 * excess_star, (excess_u, excess_star)
+    assert excess_u < 0.05 * excess_star, (excess_u, excess_star)  # measured: 0.3-0.4 %
 
 
 def test_literal_variant_diverges_with_a_clear_status():

@@ -225,8 +225,6 @@ def test_fuzzed_scenario_tables_never_crash(data) -> None:
         auvftc.simulate(sc, log=False)
     except OK_ERRORS:
         pass
-    except (TypeError, ValueError) as e:  # dataclass construction with wrong types
-        assert not isinstance(e, (KeyError,)), e
 
 
 @settings(max_examples=200, deadline=None)
@@ -239,8 +237,6 @@ def test_fuzzed_toml_text(text) -> None:
     try:
         auvftc.Scenario.from_toml(f.name)
     except OK_ERRORS:
-        pass
-    except (TypeError, ValueError):
         pass
     finally:
         os.unlink(f.name)

@@ -130,13 +130,18 @@ def figure_path(result: Result) -> Figure:
     if "eta_R" in result.arrays:
         ax.plot(t[::s], result.eta_R[::s, 0], color="0.6", lw=0.8, label="reference $\\psi_R$")
     ax.plot(t[::s], result.eta[::s, 0], "C0", lw=1.2, label="yaw $\\psi$")
+    _finish_time_axes(ax, result, "yaw (rad)", "yaw angle")
+    return fig
+
+
+def _finish_time_axes(ax: Any, result: Result, ylabel: str, what: str) -> None:
+    """Stop marker, labels, grid, legend and title of a single time-series axes."""
     _stop_marker(ax, result)
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("yaw (rad)")
+    ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(_title(result, "yaw angle"), fontsize=9)
-    return fig
+    ax.set_title(_title(result, what), fontsize=9)
 
 
 def _z1_axes(fig: Figure, n: int) -> list[Any]:
@@ -235,13 +240,8 @@ def figure_fault(result: Result) -> Figure:
             ax.plot(t[::s], K[::s, j], color=f"C{j % 10}", lw=1.2, label=f"thruster {j + 1}")
     if not any_fault:
         ax.plot(t[::s], K[::s, 0], color="0.5", lw=1.0, label="all thrusters healthy")
-    _stop_marker(ax, result)
     ax.set_ylim(-0.05, 1.05)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("loss of effectiveness $k_{ii}$")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(_title(result, "fault profile"), fontsize=9)
+    _finish_time_axes(ax, result, "loss of effectiveness $k_{ii}$", "fault profile")
     return fig
 
 

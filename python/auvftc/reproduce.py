@@ -222,16 +222,10 @@ def stall_bound(eps1: float, eps2: float, sigma: float) -> float:
 
 def _violations_before(r: Result, t_max: float) -> int | None:
     """Steps with t < t_max (s) where u (after the controller's constraint handling) left the
-    Eq. 22 window around the previous applied thrust (the core's u_limit_violations test)."""
-    th = r.scenario.thrusters
-    if "u" not in r.arrays or len(r.t) == 0:
+    Eq. 22 window, so that the thrusters' own saturation acted (the core's ``clip_acted``)."""
+    if "clip_acted" not in r.arrays or len(r.t) == 0:
         return None
-    dt = float(r.scenario.dt)
-    u_prev = np.vstack([np.zeros((1, r.u.shape[1])), r.u_applied[:-1]])
-    lo = np.maximum(np.asarray(th.u_min), u_prev + dt * np.asarray(th.rate_min))
-    hi = np.minimum(np.asarray(th.u_max), u_prev + dt * np.asarray(th.rate_max))
-    bad = ((r.u < lo - 1e-6) | (r.u > hi + 1e-6)).any(axis=1)
-    return int(bad[r.t < t_max].sum())
+    return int((r.clip_acted[r.t < t_max] > 0).sum())
 
 
 def entry(run: Run) -> dict[str, Any]:

@@ -37,7 +37,9 @@ class Result(ArrayAccess):
     Arrays (rows are control steps t_k = k T, state at the start of the step): t (s), eta,
     nu, eta_d (desired), eta_d_adj (Eq. 24), eta_R (Eq. 9), z1, z2, alpha, u_cmd (the law's u*),
     u (after constraint handling), u_applied (delivered by the thrusters), tau (N, N m),
-    rho_hat (steps, 4, n), K (loss of effectiveness per thruster), current (NED, m/s), phi.
+    rho_hat (steps, 4, n), K (loss of effectiveness per thruster), current (NED, m/s), phi,
+    alpha_dot, clip_acted (1 where u still left the Eq. 22 window and the thrusters' own
+    saturation acted).
     """
 
     def __init__(self, scenario: Scenario, summary: Dict[str, Any],

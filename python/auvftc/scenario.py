@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import numbers
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -443,6 +444,20 @@ class Scenario(_Data):
     def __post_init__(self) -> None:
         for f in ("eta0", "nu0", "eta_noise_std", "region", "faults"):
             object.__setattr__(self, f, _tup(getattr(self, f)))
+        _check_type("name", self.name, (str,), "a string")
+        _check_type("seed", self.seed, (numbers.Integral,), "an integer >= 0")
+        _check_type("substeps", self.substeps, (numbers.Integral,), "an integer")
+        for f in ("dt", "t_final", "uncertainty", "t_transient"):
+            _check_type(f, getattr(self, f), (numbers.Real,), "a number")
+        for f in ("eta0", "nu0", "eta_noise_std", "region"):
+            v = getattr(self, f)
+            if not isinstance(v, tuple) or not all(
+                    isinstance(x, numbers.Real) and not isinstance(x, bool) for x in v):
+                raise _core.ParameterError(
+                    f"invalid parameter `{f}` = {v!r}: expected a list of numbers")
+        if self.seed < 0:
+            raise _core.ParameterError(
+                f"invalid parameter `seed` = {self.seed}: expected an integer >= 0")
 
     @property
     def n_dof(self) -> int:
@@ -490,7 +505,21 @@ class Scenario(_Data):
     @classmethod
     def from_dict(cls, d: Dict[str, Any]) -> Scenario:
         """Build from the dict form (``to_dict``, JSON or TOML). A key ``base`` names a paper
-        scenario to start from; the other keys override its fields (tables are merged)."""
+        scenario to start from; the other keys override its fields (tables are merged).
+        Anything malformed raises ScenarioError (or ParameterError for a bad value)."""
+        try:
+            return cls._from_dict(d)
+        except (_core.ScenarioError, _core.ParameterError):
+            raise
+        except (TypeError, ValueError, AttributeError, KeyError, IndexError) as e:
+            raise _core.ScenarioError(
+                f"could not read scenario: {type(e).__name__}: {e}") from None
+
+    @classmethod
+    def _from_dict(cls, d: Dict[str, Any]) -> Scenario:
+        if not isinstance(d, dict):
+            raise _core.ScenarioError(
+                f"could not read scenario: expected a table, got {type(d).__name__}")
         d = dict(d)
         base_name = d.pop("base", None)
         if base_name is not None:
@@ -544,6 +573,11 @@ class Scenario(_Data):
     def to_toml(self) -> str:
         """The scenario as TOML text (readable by ``from_toml``)."""
         return _to_toml(self.to_dict())
+
+
+def _check_type(name: str, value: Any, types: tuple, expected: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, types):
+        raise _core.ParameterError(f"invalid parameter `{name}` = {value!r}: expected {expected}")
 
 
 def _check_finite_tree(x: Any, path: str) -> None:

@@ -106,13 +106,7 @@ impl Trig {
     /// Ṫ_θ = ∂T/∂φ φ̇ + ∂T/∂θ θ̇ for the Euler-angle rates `rates` = [φ̇, θ̇, ψ̇].
     #[inline]
     pub fn tzyx_dot(&self, rates: &Vector3<f64>) -> Matrix3<f64> {
-        let Trig {
-            sphi,
-            cphi,
-            sth,
-            cth,
-            ..
-        } = *self;
+        let (sphi, cphi, sth, cth) = (self.sphi, self.cphi, self.sth, self.cth);
         let tth = sth / cth;
         let c2 = cth * cth;
         let dt_dphi = Matrix3::new(
@@ -167,13 +161,7 @@ impl Trig {
     /// T_θ (same as [`Tzyx`]), an error at the singularity.
     #[inline]
     pub fn tzyx(&self, theta: f64) -> Result<Matrix3<f64>> {
-        let Trig {
-            sphi,
-            cphi,
-            sth,
-            cth,
-            ..
-        } = *self;
+        let (sphi, cphi, sth, cth) = (self.sphi, self.cphi, self.sth, self.cth);
         if cth.abs() < COS_THETA_MIN || !cth.is_finite() {
             return Err(AuvError::Singular {
                 theta,
@@ -197,13 +185,7 @@ impl Trig {
     /// T_θ⁻¹ (same as [`Tzyx_inv`]).
     #[inline]
     pub fn tzyx_inv(&self) -> Matrix3<f64> {
-        let Trig {
-            sphi,
-            cphi,
-            sth,
-            cth,
-            ..
-        } = *self;
+        let (sphi, cphi, sth, cth) = (self.sphi, self.cphi, self.sth, self.cth);
         Matrix3::new(
             1.0,
             0.0,

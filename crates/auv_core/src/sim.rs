@@ -194,6 +194,7 @@ pub fn closed_loop_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
         ("K", m),
         ("current", 3),
         ("phi", 1),
+        ("clip_acted", 1),
     ]
 }
 
@@ -275,7 +276,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             let vc = self.current.sample(t, dt);
             // metrics
             let (lo, hi) = self.thrusters.limits.window(&u_prev, dt);
-            if (0..M).any(|i| out.u[i] < lo[i] - 1e-6 || out.u[i] > hi[i] + 1e-6) {
+            let clip_acted = (0..M).any(|i| out.u[i] < lo[i] - 1e-6 || out.u[i] > hi[i] + 1e-6);
+            if clip_acted {
                 viol += 1;
             }
             if (0..M).any(|i| out.u_star[i] < lo[i] - 1e-9 || out.u_star[i] > hi[i] + 1e-9) {
@@ -323,6 +325,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 log.put(15, kdiag.as_slice());
                 log.put(16, vc.as_slice());
                 log.put(17, &[out.phi]);
+                log.put(18, &[if clip_acted { 1.0 } else { 0.0 }]);
                 log.len += 1;
             }
             steps = k + 1;
@@ -431,6 +434,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             log.put(15, &[0.0; M]);
             log.put(16, &[0.0; 3]);
             log.put(17, &[out.phi]);
+            log.put(18, &[0.0]);
             log.len += 1;
         }
         Ok(log)

@@ -46,6 +46,14 @@ fn odin_scenario(t_final: f64) -> ScenarioConfig {
     }
 }
 
+/// The paper's case 2 faults from `onset` (s): Eq. 26 on thruster 1, thruster 5 failed.
+fn case2_faults(onset: f64) -> Vec<FaultProfile> {
+    let mut f = vec![FaultProfile::None; 8];
+    f[0] = FaultProfile::Eq26 { onset };
+    f[4] = FaultProfile::Total { onset };
+    f
+}
+
 fn col<'a>(log: &'a auv_core::sim::Log, name: &str) -> (usize, &'a [f64]) {
     log.get(name).unwrap()
 }
@@ -54,16 +62,7 @@ fn col<'a>(log: &'a auv_core::sim::Log, name: &str) -> (usize, &'a [f64]) {
 fn alpha_dot_fd_error(dt: f64) -> (f64, f64) {
     let mut c = odin_scenario(30.0);
     c.dt = dt;
-    c.faults = vec![
-        FaultProfile::Eq26 { onset: 5.0 },
-        FaultProfile::None,
-        FaultProfile::None,
-        FaultProfile::None,
-        FaultProfile::Total { onset: 5.0 },
-        FaultProfile::None,
-        FaultProfile::None,
-        FaultProfile::None,
-    ];
+    c.faults = case2_faults(5.0);
     if let ControllerConfig::Backstepping(s) = &mut c.controller {
         // the Eq. 24 shift is held per interval, so alpha is only piecewise smooth with it on
         s.adjust = false;
@@ -142,16 +141,7 @@ fn literal_fault_term_diverges_and_the_run_says_when_and_why() {
         s.fault_compensation = auv_core::controller::backstepping::FaultCompensation::Literal;
         s.eps1 = vec![0.1, 0.1, 0.1, 0.05, 0.05, 0.05];
     }
-    c.faults = vec![
-        FaultProfile::Eq26 { onset: 20.0 },
-        FaultProfile::None,
-        FaultProfile::None,
-        FaultProfile::None,
-        FaultProfile::Total { onset: 20.0 },
-        FaultProfile::None,
-        FaultProfile::None,
-        FaultProfile::None,
-    ];
+    c.faults = case2_faults(20.0);
     let (summary, log) = config::run_scenario(&c, true, &|| false).unwrap();
     match &summary.status {
         Status::Diverged { t, quantity, value } => {

@@ -120,7 +120,7 @@ fn log_dict<'py>(py: Python<'py>, log: Log, n_dof: usize) -> PyResult<Bound<'py,
     let rows = log.len;
     for (name, width, data) in log.columns {
         let arr = PyArray1::from_vec(py, data);
-        if name == "t" || name == "phi" {
+        if name == "t" || name == "phi" || name == "clip_acted" {
             d.set_item(name, arr)?;
         } else if name == "rho_hat" {
             d.set_item(name, arr.reshape([rows, 4, n_dof])?)?;

@@ -240,25 +240,14 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
     /// Eq. 19a–c for a given α̇ (through η̈_R): returns u = u0 + u1 + u2 and φ.
     #[inline]
     fn law(&self, alpha_dot: &SVector<f64, N>, tm: &Terms<N>) -> Law<N, M> {
-        let Terms {
-            psi,
-            s2,
-            p1z2,
-            phi_eta,
-            j,
-            j_inv,
-            j_dot_nu,
-            n_hat,
-            eta_dot_norm,
-        } = tm;
-        let eta_dot_norm = *eta_dot_norm;
+        let (s2, j, j_inv, eta_dot_norm) = (&tm.s2, &tm.j, &tm.j_inv, tm.eta_dot_norm);
         let st = &self.settings;
         let b_pinv = &self.thrusters.b_pinv;
         let m_hat = self.nominal.mass();
         // a = α̇ − (g2 + 1) P1(z2) sgn(z2)
-        let a = alpha_dot - p1z2.component_mul(s2) * (st.g2 + 1.0);
+        let a = alpha_dot - tm.p1z2.component_mul(s2) * (st.g2 + 1.0);
         // τ_b = J^T [·] of Eq. 19a (body frame)
-        let tau_b = m_hat * (j_inv * (a - j_dot_nu)) + n_hat;
+        let tau_b = m_hat * (j_inv * (a - tm.j_dot_nu)) + tm.n_hat;
         let w = j_inv.transpose() * tau_b;
         let phi = w.norm();
         let u0 = b_pinv * tau_b;
@@ -272,7 +261,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
                 -(b_pinv * (j.transpose() * r[3].component_mul(s2))) * phi
             }
             FaultCompensation::AppliedBound => {
-                -(b_pinv * (j.transpose() * r[3].component_mul(phi_eta).component_mul(psi)))
+                -(b_pinv * (j.transpose() * r[3].component_mul(&tm.phi_eta).component_mul(&tm.psi)))
             }
             FaultCompensation::Off => SVector::zeros(),
         };
