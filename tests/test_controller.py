@@ -31,7 +31,7 @@ def test_controller_steps_match_reference(name, variant):
     sc = sc.replace(controller=sc.controller.replace(fault_compensation=variant), t_final=30.0,
                     eta_noise_std=())
     run = auvftc.simulate(sc)
-    idx = np.arange(0, len(run.t), 7)[:300]
+    checked = set(np.arange(0, len(run.t), 7)[:300].tolist())
     u_prev = np.vstack([np.zeros(sc.n_thrusters), run.u_applied[:-1]])
     # replay every step (the controller state evolves through all of them)
     rep = _core.replay_controller(sc.to_json(), run.t, run.eta, run.nu, u_prev)
@@ -41,7 +41,7 @@ def test_controller_steps_match_reference(name, variant):
     outs = []
     for k in range(len(run.t)):
         o = ctrl.step(run.t[k], run.eta[k], run.nu[k], traj(run.t[k]), u_prev[k])
-        if k in set(idx):
+        if k in checked:
             outs.append((k, o))
     for k, o in outs:
         for key_r, key_p in (("u_star", "u_cmd"), ("u", "u"), ("z1", "z1"), ("z2", "z2"),

@@ -27,7 +27,6 @@ def test_derivative_matches_reference_on_random_states(rng):
     veh = auvftc.Fossen6Vehicle.odin()
     vj = json.dumps(veh.to_dict())
     plant = ref_plant(veh)
-    worst = 0.0
     for _ in range(300):
         eta = np.concatenate([rng.normal(0, 5, 3), rng.uniform(-1.4, 1.4, 3)])
         nu = rng.normal(0, 1.0, 6)
@@ -35,9 +34,7 @@ def test_derivative_matches_reference_on_random_states(rng):
         vc = rng.normal(0, 0.5, 3)
         got = _core.plant_derivative(vj, eta, nu, tau, vc)
         want = plant.derivative(np.concatenate([eta, nu]), tau, vc)
-        worst = max(worst, float(np.max(np.abs(got - want) / (np.abs(want) + 1e-9))))
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
-    assert worst < 1e-9
 
 
 def test_yaw_model_derivative_matches_reference():

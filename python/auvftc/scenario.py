@@ -19,7 +19,7 @@ import numbers
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Sequence, Tuple, Union
 
 from . import _core
 
@@ -725,4 +725,3 @@ __all__ = [
     "FigureEight", "Fossen6Vehicle", "RegionPotential", "Sampled", "Scenario", "Thrusters",
     "Trajectory", "Vehicle", "YawExp", "YawTwoStep", "YawVehicle", "presets", "scenario_from",
 ]
-_ = Optional
