@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 
 import pytest
+
 from golden import GOLDEN, fingerprint, golden_scenarios
 
 _GOLDEN = json.loads(GOLDEN.read_text())
