@@ -23,13 +23,16 @@ from .faults import (
 from .paper import PAPER_MAX_ABS_Z1, PAPER_SCENARIOS, paper_scenario
 from .results import OpenLoopResult, Result, simulate, simulate_open_loop
 from .scenario import (
+    Allocation,
     Backstepping,
     ComputedTorque,
     Constant,
     Current,
     Ellipse,
+    FaultEstimation,
     FigureEight,
     Fossen6Vehicle,
+    Guidance,
     RegionPotential,
     Sampled,
     Scenario,
@@ -57,6 +60,7 @@ def monte_carlo(*args, **kwargs):
 
 
 __all__ = [
+    "Allocation", "FaultEstimation", "Guidance",
     "Backstepping", "ComputedTorque", "Constant", "ConstantLoss", "Current", "Ellipse", "Eq26",
     "Eq27", "FaultProfile", "FigureEight", "Fossen6Vehicle", "Intermittent", "InternalError",
     "NoFault", "OpenLoopResult", "PAPER_MAX_ABS_Z1", "PAPER_SCENARIOS", "ParameterError",

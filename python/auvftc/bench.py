@@ -122,6 +122,24 @@ def bench_closed_loop(sc: Scenario, ref_seconds: float, repeats: int) -> dict[st
             "rust_steps": steps, "numpy_steps": n_ref, "rust_run_s": t_rust}
 
 
+#: The pipeline configurations timed beside the paper's closed loop (allocation, estimation).
+PIPELINES = (("paper", "none"), ("constrained", "none"), ("constrained", "oracle"),
+             ("constrained", "thruster_feedback"), ("constrained", "motion"))
+
+
+def bench_pipelines(sc: Scenario, repeats: int) -> dict[str, float]:
+    """(b') closed-loop steps/s per allocation + estimation configuration (robust guidance for
+    all but the paper's), 1000 s runs without log, one core."""
+    out: dict[str, float] = {}
+    for alloc, est in PIPELINES:
+        s = sc if alloc == "paper" else sc.robust().replace(allocation=alloc,
+                                                             fault_estimation=est)
+        js = s.replace(t_final=max(sc.t_final, 1000.0)).to_json()
+        t, res = _median_time(lambda js=js: _core.simulate(js, False), repeats)
+        out[f"{alloc}+{est}"] = int(res[0]["steps"]) / t
+    return out
+
+
 def bench_monte_carlo(sc: Scenario, n_runs: int, repeats: int) -> dict[str, Any]:
     """(c) Monte Carlo throughput on 1 thread and on every core, and the scaling."""
     sj = sc.to_json()
@@ -209,6 +227,7 @@ def run(args: argparse.Namespace) -> int:
     mem = bench_memory(sc, 200 if quick else 1000, 4000 if quick else 20000)
     ol = bench_open_loop(sc, 20000 if quick else 50000, 100 if quick else 300, repeats)
     cl = bench_closed_loop(sc, 1.0 if quick else 3.0, repeats)
+    pl = bench_pipelines(sc, repeats)
     mc = bench_monte_carlo(sc, 16 if quick else 64, 2 if quick else 5)
     total = time.perf_counter() - t_start
     print(f"auvftc bench ({'quick' if quick else 'full'}): python {info['python']}, numpy "
@@ -226,6 +245,9 @@ def run(args: argparse.Namespace) -> int:
                 f"{cl['numpy_steps_per_s']:12,.0f} steps/s"))
     print(_line("ratio", f"{cl['ratio']:12,.0f} x  (target >= 200: "
                 f"{'met' if cl['ratio'] >= 200 else 'NOT met'})"))
+    print("(b') closed loop per pipeline (allocation + fault estimation), 1000 s, no log")
+    for name, sps in pl.items():
+        print(_line(name, f"{sps:12,.0f} steps/s  ({sps / pl['paper+none']:5.2f} x paper)"))
     print(f"(c) Monte Carlo, {SCENARIO} 100 s under paper-faults, {mc['n_runs']} runs")
     for label in ("1_thread", "all_cores"):
         m = mc[label]
@@ -246,7 +268,8 @@ def run(args: argparse.Namespace) -> int:
                 f"{mem['full_log_mib_per_100s_run']:10.1f} MiB"))
     print(f"total bench time {total:.1f} s")
     if args.json:
-        figures = {"info": info, "open_loop": ol, "closed_loop": cl, "monte_carlo": mc,
+        figures = {"info": info, "open_loop": ol, "closed_loop": cl, "pipelines": pl,
+                   "monte_carlo": mc,
                    "memory": mem, "bench_seconds": total}
         _atomic.write_text(args.json, json.dumps(figures, indent=2))
         print(f"saved {args.json}")
@@ -254,4 +277,5 @@ def run(args: argparse.Namespace) -> int:
 
 
 __all__ = ["add_arguments", "bench_closed_loop", "bench_memory", "bench_monte_carlo",
+           "bench_pipelines",
            "bench_open_loop", "run"]

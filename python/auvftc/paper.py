@@ -18,12 +18,15 @@ from typing import Callable, Dict, List, Optional
 
 from .faults import Eq26, Eq27, NoFault, TotalFailure
 from .scenario import (
+    Allocation,
     Backstepping,
     ComputedTorque,
     Current,
     Ellipse,
+    FaultEstimation,
     FigureEight,
     Fossen6Vehicle,
+    Guidance,
     RegionPotential,
     Scenario,
     Thrusters,
@@ -66,6 +69,12 @@ PAPER_CLAIMS: Dict[str, str] = {
 }
 
 
+#: The paper's pipeline, which every paper scenario keeps: B+ allocation with Eq. 22/24, no
+#: fault estimation, the reference model of Eq. 9 from eta_d(0).
+PAPER_FORM = {"allocation": Allocation.paper(), "fault_estimation": FaultEstimation.none(),
+              "guidance": Guidance.paper()}
+
+
 def _odin(name: str, trajectory, faults=(), eps1=None, eta0=ETA0_ODIN,
           current: Optional[Current] = None, controller=None) -> Scenario:
     ctrl = controller if controller is not None else Backstepping.odin()
@@ -75,7 +84,7 @@ def _odin(name: str, trajectory, faults=(), eps1=None, eta0=ETA0_ODIN,
         name=name, vehicle=Fossen6Vehicle.odin(), thrusters=Thrusters.odin(), controller=ctrl,
         trajectory=trajectory, eta0=eta0, faults=tuple(faults),
         current=current if current is not None else Current.paper(), t_final=100.0,
-        uncertainty=0.7, seed=2017)
+        uncertainty=0.7, seed=2017, **PAPER_FORM)
 
 
 def _case_faults(case: int):
@@ -92,7 +101,7 @@ def _beaver(name: str, trajectory, fault, eps1: float = 0.1) -> Scenario:
         name=name, vehicle=YawVehicle.beaver2().scaled(1.0 / BEAVER_UNCERTAINTY),
         thrusters=Thrusters.beaver2(), controller=ctrl, trajectory=trajectory, eta0=(0.0,),
         faults=(fault, NoFault()), current=Current.none(), t_final=100.0,
-        uncertainty=BEAVER_UNCERTAINTY, eta_noise_std=(COMPASS_NOISE,), seed=2015)
+        uncertainty=BEAVER_UNCERTAINTY, eta_noise_std=(COMPASS_NOISE,), seed=2015, **PAPER_FORM)
 
 
 def _builders() -> Dict[str, Callable[[], Scenario]]:

@@ -19,7 +19,7 @@ import numbers
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Any, Dict, List, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 from . import _core
 
@@ -403,6 +403,184 @@ class Sampled(_Data):
 Trajectory = Union[Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled]
 
 # ----------------------------------------------------------------------------------------------
+# The beyond-the-paper pipeline: allocation, fault estimation, guidance
+
+
+def _pipeline(form: str, key: str) -> Dict[str, Any]:
+    return dict(presets()["pipeline"][form][key])
+
+
+def _tagged(obj: Any, fields: Sequence[str]) -> Dict[str, Any]:
+    d: Dict[str, Any] = {"kind": obj.kind}
+    for f in fields:
+        v = getattr(obj, f)
+        if v is not None:
+            d[f] = _lists(v)
+    return d
+
+
+@dataclass(frozen=True)
+class Allocation(_Data):
+    """How the law's body wrench becomes thrust commands (see ``docs/ftc.md``).
+
+    kind: "paper" (B+ with the constraint transfer of Eq. 22 and the adjustment of Eq. 24;
+    blind to faults), "pseudo_inverse" (B+ minus the estimated stuck wrench, clipped to the
+    thrusters' window), "weighted" (effectiveness-weighted pseudo-inverse, lost thrusters
+    removed) or "constrained" (weighted least squares under the amplitude and rate limits,
+    active-set method). For "constrained": wrench_weights (per DOF; empty: 1 / the DOF's thrust
+    capacity), regularization (weight of the thrust norm, dimensionless), max_iterations.
+    ``Allocation()`` is the constrained allocator with the core's default settings.
+    """
+
+    kind: str = field(default_factory=lambda: _pipeline("robust", "allocation")["kind"])
+    wrench_weights: Vec = ()
+    regularization: float = field(
+        default_factory=lambda: _pipeline("robust", "allocation")["regularization"])
+    max_iterations: int = field(
+        default_factory=lambda: _pipeline("robust", "allocation")["max_iterations"])
+
+    KINDS = ("paper", "pseudo_inverse", "weighted", "constrained")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_choice("allocation.kind", self.kind, self.KINDS)
+
+    @classmethod
+    def paper(cls) -> Allocation:
+        """The paper's B+ path (every paper scenario)."""
+        return cls(kind="paper")
+
+    @classmethod
+    def robust(cls) -> Allocation:
+        """The recommended constrained allocator."""
+        return cls()
+
+    def to_dict(self) -> Dict[str, Any]:
+        if self.kind == "constrained":
+            return _tagged(self, ("wrench_weights", "regularization", "max_iterations"))
+        return {"kind": self.kind}
+
+
+@dataclass(frozen=True)
+class FaultEstimation(_Data):
+    """What the allocator knows of the thrusters' faults (see ``docs/ftc.md``).
+
+    kind: "none" (the paper), "oracle" (the simulation's TRUE faults: an upper bound for
+    studies, not an estimator), "thruster_feedback" (from each thruster's measured delivered
+    thrust, with noise_std (N) and delay (s); window (s) of the fit) or "motion" (from the
+    vehicle's motion alone; window (s) of the effectiveness fit, bias_window (s) of the bias,
+    excitation: amplitude of the null-space probing signal as a fraction of the thrust limits).
+    None for a setting means the core's default. ``FaultEstimation()`` is "motion".
+    """
+
+    kind: str = field(default_factory=lambda: _pipeline("robust", "fault_estimation")["kind"])
+    window: Optional[float] = None
+    bias_window: Optional[float] = None
+    noise_std: Optional[float] = None
+    delay: Optional[float] = None
+    excitation: Optional[float] = None
+
+    KINDS = ("none", "oracle", "thruster_feedback", "motion")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_choice("fault_estimation.kind", self.kind, self.KINDS)
+        allowed = {"none": (), "oracle": (), "thruster_feedback": ("window", "noise_std", "delay"),
+                   "motion": ("window", "bias_window", "excitation")}[self.kind]
+        for f in ("window", "bias_window", "noise_std", "delay", "excitation"):
+            if getattr(self, f) is not None and f not in allowed:
+                raise _core.ParameterError(
+                    f"invalid parameter `fault_estimation.{f}` = {getattr(self, f)!r}: "
+                    f"expected no {f} for kind {self.kind!r} (it takes {list(allowed)})")
+
+    @classmethod
+    def none(cls) -> FaultEstimation:
+        """No estimation (the paper)."""
+        return cls(kind="none")
+
+    @classmethod
+    def oracle(cls) -> FaultEstimation:
+        """ORACLE: the true faults. For upper bounds only."""
+        return cls(kind="oracle")
+
+    @classmethod
+    def robust(cls) -> FaultEstimation:
+        """The recommended motion-based estimator."""
+        return cls()
+
+    def to_dict(self) -> Dict[str, Any]:
+        return _tagged(self, ("window", "bias_window", "noise_std", "delay", "excitation"))
+
+
+@dataclass(frozen=True)
+class Guidance(_Data):
+    """Guidance settings (see ``docs/guidance.md``).
+
+    reference: "paper" (Eq. 9: lags a moving path) or "saturated" (lag-free with feedforward
+    of the path's velocity and acceleration, velocity and acceleration limits v_max, a_max per
+    DOF, empty: derived from the thrusters and the drag); start: "desired" (the paper:
+    eta_R(0) = eta_d(0)) or "measured" (eta_R(0) = eta(0)); wrap_angles: angle errors as
+    smallest signed angles; tube: the law sees z1 and z2 through a soft clamp (2 eps .. 3 eps)
+    so that it stays in range far from the region. ``Guidance()`` is the robust form.
+    """
+
+    reference: str = field(default_factory=lambda: _pipeline("robust", "guidance")["reference"])
+    v_max: Vec = ()
+    a_max: Vec = ()
+    start: str = field(default_factory=lambda: _pipeline("robust", "guidance")["start"])
+    wrap_angles: bool = field(
+        default_factory=lambda: _pipeline("robust", "guidance")["wrap_angles"])
+    tube: bool = field(default_factory=lambda: _pipeline("robust", "guidance")["tube"])
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_choice("guidance.reference", self.reference, ("paper", "saturated"))
+        _check_choice("guidance.start", self.start, ("desired", "measured"))
+
+    @classmethod
+    def paper(cls) -> Guidance:
+        """The paper's form: Eq. 9 from eta_d(0) at rest, raw angle errors, no tube."""
+        return cls(**{k: v for k, v in _pipeline("paper", "guidance").items()})
+
+    @classmethod
+    def robust(cls) -> Guidance:
+        """Saturated lag-free reference from the measured state, wrapped angles, the tube."""
+        return cls()
+
+
+def _check_choice(name: str, value: Any, choices: Sequence[str]) -> None:
+    if value not in choices:
+        raise _core.ParameterError(
+            f"invalid parameter `{name}` = {value!r}: expected one of {list(choices)}")
+
+
+def _pipeline_part(cls: type, value: Any, name: str) -> Any:
+    """A pipeline setting from an object, a kind name or a table."""
+    if isinstance(value, cls):
+        return value
+    if isinstance(value, str):
+        if cls is Guidance:
+            if value not in ("paper", "robust"):
+                raise _core.ParameterError(
+                    f"invalid parameter `{name}` = {value!r}: expected 'paper', 'robust' or a "
+                    "Guidance")
+            return getattr(Guidance, value)()
+        if cls is Allocation and value == "constrained":
+            return Allocation()
+        return cls(kind=value)
+    if isinstance(value, dict):
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(value) - known
+        if unknown:
+            raise _core.ScenarioError(
+                f"could not read scenario: unknown field(s) {sorted(unknown)} in `{name}`; "
+                f"expected some of {sorted(known)}")
+        return cls(**value)
+    raise _core.ParameterError(
+        f"invalid parameter `{name}` = {value!r}: expected a {cls.__name__}, a name or a table")
+
+
+# ----------------------------------------------------------------------------------------------
 # Faults (see also auvftc.faults for the user-facing constructors)
 
 from .faults import FaultProfile, NoFault, fault_from_dict  # noqa: E402
@@ -421,6 +599,15 @@ class Scenario(_Data):
     nominal model = uncertainty x true model; seed: random streams (current, noise);
     eta_noise_std: measurement noise on eta (per DOF); region: region for the metrics (empty:
     the controller's eps1/eps); t_transient: the metrics count from this time (s).
+
+    The pipeline beyond the paper: allocation (``Allocation``), fault_estimation
+    (``FaultEstimation``) and guidance (``Guidance``), each also given as a name
+    (``sc.replace(allocation="constrained", fault_estimation="motion")``);
+    recovery_window (s): the ``*_recovered`` metrics hold from the first fault onset + this.
+    Defaults: the paper's form (``Allocation.paper()``, ``FaultEstimation.none()``,
+    ``Guidance.paper()``). ``scenario.robust()`` selects the beyond-the-paper pipeline; it is
+    not yet the default because it does not yet meet its targets (``docs/ftc.md`` has the
+    measured success rates).
     """
 
     name: str
@@ -440,14 +627,21 @@ class Scenario(_Data):
     eta_noise_std: Vec = ()
     region: Vec = ()
     t_transient: float = 10.0
+    allocation: Allocation = field(default_factory=Allocation.paper)
+    fault_estimation: FaultEstimation = field(default_factory=FaultEstimation.none)
+    guidance: Guidance = field(default_factory=Guidance.paper)
+    recovery_window: float = 15.0
 
     def __post_init__(self) -> None:
         for f in ("eta0", "nu0", "eta_noise_std", "region", "faults"):
             object.__setattr__(self, f, _tup(getattr(self, f)))
+        for f, cls in (("allocation", Allocation), ("fault_estimation", FaultEstimation),
+                       ("guidance", Guidance)):
+            object.__setattr__(self, f, _pipeline_part(cls, getattr(self, f), f))
         _check_type("name", self.name, (str,), "a string")
         _check_type("seed", self.seed, (numbers.Integral,), "an integer >= 0")
         _check_type("substeps", self.substeps, (numbers.Integral,), "an integer")
-        for f in ("dt", "t_final", "uncertainty", "t_transient"):
+        for f in ("dt", "t_final", "uncertainty", "t_transient", "recovery_window"):
             _check_type(f, getattr(self, f), (numbers.Real,), "a number")
         for f in ("eta0", "nu0", "eta_noise_std", "region"):
             v = getattr(self, f)
@@ -471,6 +665,19 @@ class Scenario(_Data):
     def metric_region(self) -> Vec:
         """The region the metrics use."""
         return self.region or self.controller.region
+
+    def robust(self) -> Scenario:
+        """A copy with the beyond-the-paper pipeline: constrained allocation, motion-based
+        fault estimation and robust guidance (saturated lag-free reference from the measured
+        state, wrapped angles, the tube). See ``docs/ftc.md`` for what it achieves so far."""
+        return self.replace(allocation=Allocation.robust(),
+                            fault_estimation=FaultEstimation.robust(),
+                            guidance=Guidance.robust())
+
+    def paper_form(self) -> Scenario:
+        """A copy with the paper's pipeline: B+ allocation, no estimation, Eq. 9 guidance."""
+        return self.replace(allocation=Allocation.paper(), fault_estimation=FaultEstimation.none(),
+                            guidance=Guidance.paper())
 
     def with_fault(self, thruster: int, profile: FaultProfile) -> Scenario:
         """A copy with `profile` on thruster `thruster` (0-based)."""
@@ -548,6 +755,10 @@ class Scenario(_Data):
             kw["current"] = Current(**cur)
         if "faults" in d:
             kw["faults"] = _faults_from(d["faults"], kw["thrusters"].count)
+        for f, pc in (("allocation", Allocation), ("fault_estimation", FaultEstimation),
+                      ("guidance", Guidance)):
+            if f in d:
+                kw[f] = _pipeline_part(pc, d[f], f)
         return cls(**kw)
 
     @classmethod
@@ -721,6 +932,7 @@ def scenario_from(obj: Union[Scenario, str, Path, Dict[str, Any]]) -> Scenario:
 
 
 __all__ = [
+    "Allocation", "FaultEstimation", "Guidance",
     "Backstepping", "ComputedTorque", "Constant", "Controller", "Current", "Ellipse",
     "FigureEight", "Fossen6Vehicle", "RegionPotential", "Sampled", "Scenario", "Thrusters",
     "Trajectory", "Vehicle", "YawExp", "YawTwoStep", "YawVehicle", "presets", "scenario_from",

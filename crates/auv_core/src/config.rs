@@ -3,17 +3,21 @@
 //! fixed-size types of the core: 6-DOF Fossen vehicles with 6, 7 or 8 thrusters, 1-DOF yaw
 //! models with 1 or 2.
 
-use crate::controller::backstepping::{Backstepping, BacksteppingSettings};
-use crate::controller::computed_torque::{ComputedTorque, ComputedTorqueSettings};
-use crate::controller::rpf::{Rpf, RpfSettings};
-use crate::controller::Controller;
-use crate::current::{CurrentParams, GaussMarkovCurrent};
-use crate::error::{check_finite, check_positive, check_vec, AuvError, Result};
-use crate::faults::{FaultProfile, FaultSet};
+use crate::actuation::faults::{FaultProfile, FaultSet};
+use crate::actuation::thrusters::{ThrusterArray, ThrusterLimits};
+use crate::allocation::{Allocation, AllocationConfig};
+use crate::control::backstepping::{Backstepping, BacksteppingSettings};
+use crate::control::computed_torque::{ComputedTorque, ComputedTorqueSettings};
+use crate::control::rpf::{Rpf, RpfSettings};
+use crate::control::Controller;
+use crate::environment::current::{CurrentParams, GaussMarkovCurrent};
+use crate::error::{check_finite, check_non_negative, check_positive, check_vec, AuvError, Result};
+use crate::estimation::{FaultEstimationConfig, FaultEstimator};
+use crate::guidance::reference::PathEnvelope;
+use crate::guidance::trajectory::Trajectory;
+use crate::guidance::{GuidanceConfig, ReferenceKind};
 use crate::plant::PlantState;
 use crate::sim::{self, ClosedLoop, DivergenceLimits, Log, Status, Summary};
-use crate::thrusters::{ThrusterArray, ThrusterLimits};
-use crate::trajectory::Trajectory;
 use crate::vehicle::{Fossen6, Fossen6Params, Vehicle, Yaw1, Yaw1Params};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -82,6 +86,9 @@ fn d_unc() -> f64 {
 fn d_trans() -> f64 {
     10.0
 }
+fn d_recovery() -> f64 {
+    15.0
+}
 
 /// A whole closed-loop scenario.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -126,6 +133,19 @@ pub struct ScenarioConfig {
     /// Metrics (max |z1|, in-region) count from this time (s).
     #[serde(default = "d_trans")]
     pub t_transient: f64,
+    /// The allocator (absent: the paper's).
+    #[serde(default)]
+    pub allocation: AllocationConfig,
+    /// Fault estimation feeding the allocator (absent: none, the paper's).
+    #[serde(default)]
+    pub fault_estimation: FaultEstimationConfig,
+    /// Guidance settings (absent: the paper's form).
+    #[serde(default)]
+    pub guidance: GuidanceConfig,
+    /// Recovery window after the first fault onset (s): the `*_recovered` metrics hold from
+    /// onset + this to the end.
+    #[serde(default = "d_recovery")]
+    pub recovery_window: f64,
 }
 
 /// Parse a scenario from JSON; errors name the field path (into the tagged vehicle and
@@ -172,6 +192,7 @@ fn refine_error(v: &serde_json::Value, path: &str) -> Option<AuvError> {
 }
 
 /// A simulation ready to run, of one of the supported sizes.
+#[allow(clippy::large_enum_variant)] // one per run, built once: boxing buys nothing
 pub enum AnySim {
     F6T6(ClosedLoop<6, 6, Fossen6>),
     F6T7(ClosedLoop<6, 7, Fossen6>),
@@ -362,16 +383,37 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
             ));
         }
     }
+    check_non_negative("recovery_window", c.recovery_window)?;
+    c.guidance.validate(N)?;
     let nominal = plant.scaled(c.uncertainty)?;
+    let mut allocation = Allocation::new(c.allocation.clone(), thrusters.clone())?;
+    c.fault_estimation.validate(c.dt)?;
+    allocation.set_excitation(c.fault_estimation.excitation(), c.dt);
+    let capacity = allocation.capacity;
+    let estimator = FaultEstimator::new(
+        &c.fault_estimation,
+        &nominal,
+        &thrusters,
+        capacity,
+        c.dt,
+        c.seed,
+    )?;
+    let g = &c.guidance;
+    let path = if g.reference == ReferenceKind::Saturated {
+        PathEnvelope::of(&c.trajectory, c.t_final)
+    } else {
+        PathEnvelope {
+            v: SVector::zeros(),
+            a: SVector::zeros(),
+        }
+    };
     let (controller, default_region): (Box<dyn Controller<N, M, V>>, Vec<f64>) = match &c.controller
     {
         ControllerConfig::Backstepping(s) => (
-            Box::new(Backstepping::new(
-                s.clone(),
-                nominal,
-                thrusters.clone(),
-                c.dt,
-            )?),
+            Box::new(
+                Backstepping::new(s.clone(), nominal, thrusters.clone(), c.dt)?
+                    .with_guidance(g, &capacity, &path),
+            ),
             s.eps1.clone(),
         ),
         ControllerConfig::ComputedTorque(s) => {
@@ -380,12 +422,10 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
                 false => c.region.clone(),
             };
             (
-                Box::new(ComputedTorque::new(
-                    s.clone(),
-                    nominal,
-                    thrusters.clone(),
-                    c.dt,
-                )?),
+                Box::new(
+                    ComputedTorque::new(s.clone(), nominal, thrusters.clone(), c.dt)?
+                        .with_guidance(g, &capacity, &path),
+                ),
                 r,
             )
         }
@@ -410,6 +450,10 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
     Ok(ClosedLoop {
         plant,
         controller,
+        allocation,
+        estimator,
+        desired_derivatives: g.reference == ReferenceKind::Saturated,
+        recovery_window: c.recovery_window,
         thrusters,
         faults,
         current,
@@ -617,12 +661,12 @@ pub fn plant_derivative(
 /// The presets of the core as JSON: vehicles (`odin`, `beaver2`), thruster matrices and the
 /// paper's controller settings, so that Python reads them from the one place they are defined.
 pub fn presets_json() -> String {
-    use crate::controller::backstepping::BacksteppingSettings as Bs;
-    let odin_b = crate::thrusters::odin_b();
+    use crate::control::backstepping::BacksteppingSettings as Bs;
+    let odin_b = crate::actuation::thrusters::odin_b();
     let b_rows: Vec<Vec<f64>> = (0..6)
         .map(|i| (0..8).map(|j| odin_b[(i, j)]).collect())
         .collect();
-    let bb = crate::thrusters::beaver2_b();
+    let bb = crate::actuation::thrusters::beaver2_b();
     serde_json::json!({
         "vehicles": {
             "odin": VehicleConfig::Fossen6(Fossen6Params::odin()),
@@ -640,6 +684,19 @@ pub fn presets_json() -> String {
             "computed_torque_beaver2": ControllerConfig::ComputedTorque(ComputedTorqueSettings::critically_damped(1, 1.5)),
         },
         "current": CurrentParams::default(),
+        // the paper's form and the recommended beyond-the-paper settings of the pipeline
+        "pipeline": {
+            "paper": {
+                "allocation": AllocationConfig::Paper,
+                "fault_estimation": FaultEstimationConfig::None,
+                "guidance": GuidanceConfig::default(),
+            },
+            "robust": {
+                "allocation": AllocationConfig::constrained(),
+                "fault_estimation": FaultEstimationConfig::motion(),
+                "guidance": GuidanceConfig::robust(),
+            },
+        },
     })
     .to_string()
 }

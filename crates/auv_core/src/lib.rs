@@ -7,24 +7,32 @@
 //! Conventions: η = [x, y, z, φ, θ, ψ] in the earth frame (NED, m; ZYX Euler angles, rad);
 //! ν = [u, v, w, p, q, r] in the body frame (m/s, rad/s); τ in N and N·m; SI units throughout.
 //!
-//! One module per concept: [`kinematics`], [`vehicle`], [`thrusters`], [`faults`],
-//! [`current`], [`reference`], [`lyapunov`], [`controller`], [`integrator`], [`plant`],
-//! [`trajectory`], [`sim`], [`config`], [`montecarlo`].
+//! The modules follow the pipeline of one control interval:
+//!
+//! [`guidance`] (trajectory, reference model) → [`control`] (laws that output a body wrench τ)
+//! → [`allocation`] (τ → thrust commands within the thrusters' limits) → [`actuation`]
+//! (thruster layout, faults, saturation) → [`vehicle`] and [`plant`] (Fossen's model, RK4 in
+//! [`integrator`]), with [`environment`] (current) acting on the plant and [`estimation`]
+//! (fault estimation) reading the loop's signals and feeding allocation. [`sim`] is the only
+//! place that knows the order; [`montecarlo`] runs many simulations; [`config`] turns scenario
+//! data into typed simulations. The ground floor, maths with no model in it: [`kinematics`],
+//! [`lyapunov`], [`integrator`], [`error`].
 
+pub mod actuation;
+pub mod allocation;
 pub mod config;
-pub mod controller;
-pub mod current;
+pub mod control;
+pub mod environment;
 pub mod error;
-pub mod faults;
+pub mod estimation;
+pub mod guidance;
 pub mod integrator;
 pub mod kinematics;
 pub mod lyapunov;
 pub mod montecarlo;
 pub mod plant;
-pub mod reference;
+pub mod seeds;
 pub mod sim;
-pub mod thrusters;
-pub mod trajectory;
 pub mod vehicle;
 
 pub use error::{AuvError, Result};

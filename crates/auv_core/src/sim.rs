@@ -1,18 +1,25 @@
-//! Simulation loops: the open-loop plant under a thrust-command sequence, and the closed loop
-//! (controller at T with zero-order hold, thrusters with amplitude/rate saturation and faults,
-//! RK4 plant, Gauss–Markov current, optional measurement noise). Columnar logs preallocated once;
-//! online summary metrics; a status that says when and why a run stopped.
+//! Simulation loops: the open-loop plant under a thrust-command sequence, and the closed loop.
+//! One control interval of the closed loop runs the pipeline in order: guidance (η_d and its
+//! derivatives) → control law (a body wrench) → allocation (thrust commands within the limits,
+//! given the fault estimate) → thrusters (amplitude/rate saturation, faults) → RK4 plant with
+//! the Gauss–Markov current → fault estimation (from what the next allocation may know).
+//! Columnar logs preallocated once; online summary metrics on both errors (z1 = η − η_R and
+//! e = η − η_d); a status that says when and why a run stopped, and whether a divergence was
+//! numerical or physical.
 
-use crate::controller::{ControlOutput, Controller};
-use crate::current::GaussMarkovCurrent;
+use crate::actuation::faults::FaultSet;
+use crate::actuation::thrusters::ThrusterArray;
+use crate::allocation::Allocation;
+use crate::control::{ControlOutput, Controller};
+use crate::environment::current::GaussMarkovCurrent;
 use crate::error::{AuvError, Result};
-use crate::faults::FaultSet;
+use crate::estimation::FaultEstimator;
+use crate::guidance::reference::Desired;
+use crate::guidance::trajectory::Trajectory;
+use crate::guidance::wrap_error;
 use crate::plant::{self, PlantState};
-use crate::thrusters::ThrusterArray;
-use crate::trajectory::Trajectory;
 use crate::vehicle::Vehicle;
 use nalgebra::{SVector, Vector3};
-use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
@@ -23,14 +30,38 @@ use serde::Serialize;
 pub enum Status {
     /// Reached t_final.
     Finished,
-    /// Stopped at time `t` because `quantity` (with `value`) left its finite/physical range.
+    /// Stopped at time `t` because `quantity` (with `value`) left its finite/physical range;
+    /// `kind` says whether the numbers blew up or the vehicle left its physical range.
     Diverged {
         t: f64,
         quantity: String,
         value: f64,
+        kind: DivergenceKind,
     },
     /// Stopped at time `t` on request (Ctrl-C).
     Interrupted { t: f64 },
+}
+
+/// What diverged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DivergenceKind {
+    /// A number of the law or the model overflowed or became NaN (a numerical blow-up: the
+    /// command exceeded `max_command`, the model could not be evaluated, a state is not
+    /// finite).
+    Numerical,
+    /// The vehicle left its physical range (speed, position, pitch near the Euler
+    /// singularity).
+    Physical,
+}
+
+impl DivergenceKind {
+    pub fn name(&self) -> &'static str {
+        match self {
+            DivergenceKind::Numerical => "numerical",
+            DivergenceKind::Physical => "physical",
+        }
+    }
 }
 
 impl Status {
@@ -47,7 +78,9 @@ impl Status {
     pub fn message(&self) -> String {
         match self {
             Status::Finished => "finished".into(),
-            Status::Diverged { t, quantity, value } => match quantity.split_once("; ") {
+            Status::Diverged {
+                t, quantity, value, ..
+            } => match quantity.split_once("; ") {
                 // the quantity may carry context after "; " (the attitude at the time)
                 Some((q, ctx)) => {
                     format!("diverged at t = {t:.2} s: {q} = {value:e} left its range ({ctx})")
@@ -152,12 +185,42 @@ pub struct Summary {
     pub u_limit_violations: usize,
     /// Steps where u* was outside the window (the constraint handling acted).
     pub constraint_active_steps: usize,
+    /// max |e_i| over t ≥ t_transient, e = η − η_d (angles as smallest signed angles), per DOF:
+    /// the error a user of the vehicle sees.
+    pub max_abs_e_after: Vec<f64>,
+    /// Fraction of steps with t ≥ t_transient and every |e_i| ≤ region_i.
+    pub e_in_region_fraction: f64,
+    /// Finished and e in the region at every step after t_transient.
+    pub e_in_region_after: bool,
+    /// Time (s) after which e stays in the region to the end (NaN if it ends outside).
+    pub e_time_to_enter: f64,
+    /// The first fault onset (s); NaN for a healthy run.
+    pub fault_onset: f64,
+    /// Start of the recovery window: max(t_transient, fault_onset + recovery_window), or
+    /// t_transient for a healthy run (s).
+    pub recovery_from: f64,
+    /// Finished and z1 in the region at every step from `recovery_from`.
+    pub z1_recovered: bool,
+    /// Finished and e in the region at every step from `recovery_from`.
+    pub e_recovered: bool,
+    /// Steps where the allocator could not deliver the demanded wrench.
+    pub degraded_steps: usize,
+    /// max over steps and DOF of |unattainable_i| / capacity_i.
+    pub max_unattainable: f64,
 }
 
 /// Everything a closed-loop run needs.
 pub struct ClosedLoop<const N: usize, const M: usize, V: Vehicle<N>> {
     pub plant: V,
     pub controller: Box<dyn Controller<N, M, V>>,
+    /// The shared allocator (τ → thrust).
+    pub allocation: Allocation<N, M>,
+    /// Fault estimation feeding the allocator.
+    pub estimator: FaultEstimator<N, M, V>,
+    /// The guidance needs η̇_d and η̈_d (the lag-free reference).
+    pub desired_derivatives: bool,
+    /// Length of the recovery window after the first fault onset (s).
+    pub recovery_window: f64,
     pub thrusters: ThrusterArray<N, M>,
     pub faults: FaultSet<M>,
     pub current: GaussMarkovCurrent,
@@ -195,7 +258,73 @@ pub fn closed_loop_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
         ("current", 3),
         ("phi", 1),
         ("clip_acted", 1),
+        ("e", n),
+        ("tau_demand", n),
+        ("unattainable", n),
+        ("degraded", 1),
+        ("k_hat", m),
+        ("stuck_hat", m),
     ]
+}
+
+/// Running metrics of one error signal against the region: max after t_transient, in-region
+/// counts, last time outside, and whether it stayed inside through the recovery window.
+#[derive(Clone, Copy)]
+struct RegionMetric<const N: usize> {
+    max_after: SVector<f64, N>,
+    in_count: usize,
+    last_outside: f64,
+    recovery_ok: bool,
+}
+
+impl<const N: usize> RegionMetric<N> {
+    fn new() -> Self {
+        RegionMetric {
+            max_after: SVector::zeros(),
+            in_count: 0,
+            last_outside: f64::NEG_INFINITY,
+            recovery_ok: true,
+        }
+    }
+    #[inline]
+    fn add(
+        &mut self,
+        t: f64,
+        x: &SVector<f64, N>,
+        region: &SVector<f64, N>,
+        after: bool,
+        rec: bool,
+    ) {
+        let inside = (0..N).all(|i| x[i].abs() <= region[i]);
+        if !inside {
+            self.last_outside = t;
+            if rec {
+                self.recovery_ok = false;
+            }
+        }
+        if after {
+            if inside {
+                self.in_count += 1;
+            }
+            self.max_after = self.max_after.zip_map(x, |m, z| m.max(z.abs()));
+        }
+    }
+    fn time_to_enter(&self, finished: bool, t_end: f64, dt: f64) -> f64 {
+        if !finished || self.last_outside >= t_end - dt * 1.5 {
+            f64::NAN
+        } else if self.last_outside == f64::NEG_INFINITY {
+            0.0
+        } else {
+            self.last_outside + dt
+        }
+    }
+    fn max_vec(&self, after_count: usize) -> Vec<f64> {
+        if after_count > 0 {
+            self.max_after.iter().cloned().collect()
+        } else {
+            vec![f64::NAN; N]
+        }
+    }
 }
 
 fn first_bad<const N: usize>(x: &SVector<f64, N>, bound: f64) -> Option<(usize, f64)> {
@@ -211,24 +340,35 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
         (self.t_final / self.dt).round() as usize
     }
 
-    /// Run to t_final (or divergence / interruption). With `log`, every step is recorded.
+    /// Run to t_final (or divergence / interruption). With `want_log`, every step is recorded.
     /// `interrupt` is polled every 2000 steps; returning true stops the run.
     pub fn run(&mut self, want_log: bool, interrupt: &dyn Fn() -> bool) -> (Summary, Option<Log>) {
         let n_steps = self.n_steps();
         let mut log = want_log.then(|| Log::new(&closed_loop_columns(N, M), n_steps));
         let mut x = self.x0;
+        // applied thrust (true), and the thrust the allocator expects from healthy thrusters
         let mut u_prev = SVector::<f64, M>::zeros();
+        let mut u_expected = SVector::<f64, M>::zeros();
+        let paper_alloc = self.allocation.is_paper();
         let mut out = ControlOutput::<N, M>::default();
         let dt = self.dt;
-        let mut max_z1 = SVector::<f64, N>::zeros();
-        let (mut in_count, mut after_count) = (0usize, 0usize);
-        let mut last_outside = f64::NEG_INFINITY;
+        let mut z1m = RegionMetric::<N>::new();
+        let mut em = RegionMetric::<N>::new();
+        let mut after_count = 0usize;
         let (mut e32, mut e2) = (0.0, 0.0);
         let (mut max_cmd, mut max_u, mut max_app) = (0.0f64, 0.0f64, 0.0f64);
-        let (mut viol, mut active) = (0usize, 0usize);
+        let (mut viol, mut active, mut degraded_steps) = (0usize, 0usize, 0usize);
+        let mut max_unatt = 0.0f64;
+        let fault_onset = self.faults.first_onset();
+        let recovery_from = if fault_onset.is_finite() {
+            self.t_transient.max(fault_onset + self.recovery_window)
+        } else {
+            self.t_transient
+        };
         let mut status = Status::Finished;
         let mut steps = 0;
         let noisy = self.eta_noise_std.iter().any(|s| *s > 0.0);
+        let wrap_e = N == 6 || N == 1;
         for k in 0..n_steps {
             let t = k as f64 * dt;
             if k % 2000 == 1999 && interrupt() {
@@ -236,6 +376,13 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 break;
             }
             let eta_d: SVector<f64, N> = self.trajectory.eval(t);
+            let mut desired = Desired {
+                eta: eta_d,
+                ..Default::default()
+            };
+            if self.desired_derivatives {
+                (desired.eta_dot, desired.eta_ddot) = self.trajectory.derivs(t, &eta_d);
+            }
             let mut eta_meas = x.eta;
             if noisy {
                 for i in 0..N {
@@ -243,10 +390,16 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                     eta_meas[i] += self.eta_noise_std[i] * n;
                 }
             }
-            if let Err(e) = self
-                .controller
-                .step(t, &eta_meas, &x.nu, &eta_d, &u_prev, &mut out)
-            {
+            let u_prev_ctrl = if paper_alloc { u_prev } else { u_expected };
+            if let Err(e) = self.controller.step(
+                t,
+                &eta_meas,
+                &x.nu,
+                &desired,
+                &u_prev_ctrl,
+                &mut self.allocation,
+                &mut out,
+            ) {
                 status = diverged_from_error(t, &e, &x.eta);
                 break;
             }
@@ -255,6 +408,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                     t,
                     quantity: format!("u_cmd[{i}] (thrust command, N){}", attitude_context(&x.eta)),
                     value: v,
+                    kind: DivergenceKind::Numerical,
                 };
                 break;
             }
@@ -266,13 +420,15 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                         attitude_context(&x.eta)
                     ),
                     value: v,
+                    kind: DivergenceKind::Numerical,
                 };
                 break;
             }
             let mut applied = self.thrusters.limits.saturate(&out.u, &u_prev, dt);
             self.faults.apply_stuck(t, &mut applied);
             let kdiag = self.faults.k(t);
-            let tau = self.thrusters.b * (applied - applied.component_mul(&kdiag));
+            let delivered = applied - applied.component_mul(&kdiag);
+            let tau = self.thrusters.b * delivered;
             let vc = self.current.sample(t, dt);
             // metrics
             let (lo, hi) = self.thrusters.limits.window(&u_prev, dt);
@@ -283,6 +439,12 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             if (0..M).any(|i| out.u_star[i] < lo[i] - 1e-9 || out.u_star[i] > hi[i] + 1e-9) {
                 active += 1;
             }
+            if out.degraded {
+                degraded_steps += 1;
+            }
+            for i in 0..N {
+                max_unatt = max_unatt.max(out.unattainable[i].abs() / self.allocation.capacity[i]);
+            }
             max_cmd = max_cmd.max(out.u_star.abs().max());
             max_u = max_u.max(out.u.abs().max());
             max_app = max_app.max(applied.abs().max());
@@ -292,18 +454,14 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 .sum::<f64>()
                 * dt;
             e2 += applied.norm_squared() * dt;
-            let z1 = out.z1;
-            let inside = (0..N).all(|i| z1[i].abs() <= self.region[i]);
-            if !inside {
-                last_outside = t;
-            }
-            if t >= self.t_transient - 1e-9 {
+            let err = wrap_error(x.eta - eta_d, wrap_e);
+            let after = t >= self.t_transient - 1e-9;
+            let rec = t >= recovery_from - 1e-9;
+            if after {
                 after_count += 1;
-                if inside {
-                    in_count += 1;
-                }
-                max_z1 = max_z1.zip_map(&z1, |m, z| m.max(z.abs()));
             }
+            z1m.add(t, &out.z1, &self.region, after, rec);
+            em.add(t, &err, &self.region, after, rec);
             if let Some(log) = log.as_mut() {
                 log.put(0, &[t]);
                 log.put(1, x.eta.as_slice());
@@ -326,9 +484,17 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 log.put(16, vc.as_slice());
                 log.put(17, &[out.phi]);
                 log.put(18, &[if clip_acted { 1.0 } else { 0.0 }]);
+                log.put(19, err.as_slice());
+                log.put(20, out.tau.as_slice());
+                log.put(21, out.unattainable.as_slice());
+                log.put(22, &[if out.degraded { 1.0 } else { 0.0 }]);
+                let est = &self.allocation.estimate;
+                log.put(23, est.k_hat().as_slice());
+                log.put(24, est.stuck_thrust.as_slice());
                 log.len += 1;
             }
             steps = k + 1;
+            let x_old = x;
             match plant::step(&self.plant, &x, &tau, &vc, dt, self.substeps) {
                 Ok(nx) => x = nx,
                 Err(e) => {
@@ -337,6 +503,18 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 }
             }
             u_prev = applied;
+            u_expected = self.thrusters.limits.saturate(&out.u, &u_expected, dt);
+            if let Some(est) = self.estimator.update(
+                t + dt,
+                &x_old,
+                &x,
+                &u_expected,
+                &delivered,
+                &self.faults,
+                dt,
+            ) {
+                self.allocation.estimate = *est;
+            }
             if let Some(s) = self.check_state(&x, t + dt) {
                 status = s;
                 break;
@@ -344,27 +522,20 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
         }
         let finished = status == Status::Finished;
         let t_end = n_steps as f64 * dt;
+        let frac = |c: usize| {
+            if after_count > 0 {
+                c as f64 / after_count as f64
+            } else {
+                f64::NAN
+            }
+        };
         let summary = Summary {
             steps,
-            max_abs_z1_after: if after_count > 0 {
-                max_z1.iter().cloned().collect()
-            } else {
-                vec![f64::NAN; N]
-            },
+            max_abs_z1_after: z1m.max_vec(after_count),
             region: self.region.iter().cloned().collect(),
-            in_region_fraction: if after_count > 0 {
-                in_count as f64 / after_count as f64
-            } else {
-                f64::NAN
-            },
-            in_region_after: finished && after_count > 0 && in_count == after_count,
-            time_to_enter: if !finished || last_outside >= t_end - dt * 1.5 {
-                f64::NAN
-            } else if last_outside == f64::NEG_INFINITY {
-                0.0
-            } else {
-                last_outside + dt
-            },
+            in_region_fraction: frac(z1m.in_count),
+            in_region_after: finished && after_count > 0 && z1m.in_count == after_count,
+            time_to_enter: z1m.time_to_enter(finished, t_end, dt),
             energy_abs32: e32,
             energy_sq: e2,
             max_abs_u_cmd: max_cmd,
@@ -372,6 +543,20 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             max_abs_u_applied: max_app,
             u_limit_violations: viol,
             constraint_active_steps: active,
+            max_abs_e_after: em.max_vec(after_count),
+            e_in_region_fraction: frac(em.in_count),
+            e_in_region_after: finished && after_count > 0 && em.in_count == after_count,
+            e_time_to_enter: em.time_to_enter(finished, t_end, dt),
+            fault_onset: if fault_onset.is_finite() {
+                fault_onset
+            } else {
+                f64::NAN
+            },
+            recovery_from,
+            z1_recovered: finished && recovery_from < t_end && z1m.recovery_ok,
+            e_recovered: finished && recovery_from < t_end && em.recovery_ok,
+            degraded_steps,
+            max_unattainable: max_unatt,
             status,
         };
         (summary, log)
@@ -408,7 +593,15 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             let v = SVector::<f64, N>::from_column_slice(&nu[k * N..(k + 1) * N]);
             let up = SVector::<f64, M>::from_column_slice(&u_prev[k * M..(k + 1) * M]);
             let eta_d: SVector<f64, N> = self.trajectory.eval(t[k]);
-            self.controller.step(t[k], &e, &v, &eta_d, &up, &mut out)?;
+            let mut desired = Desired {
+                eta: eta_d,
+                ..Default::default()
+            };
+            if self.desired_derivatives {
+                (desired.eta_dot, desired.eta_ddot) = self.trajectory.derivs(t[k], &eta_d);
+            }
+            self.controller
+                .step(t[k], &e, &v, &desired, &up, &mut self.allocation, &mut out)?;
             let cols: [&[f64]; 14] = [
                 &[t[k]],
                 e.as_slice(),
@@ -435,6 +628,12 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             log.put(16, &[0.0; 3]);
             log.put(17, &[out.phi]);
             log.put(18, &[0.0]);
+            log.put(19, (e - eta_d).as_slice());
+            log.put(20, out.tau.as_slice());
+            log.put(21, out.unattainable.as_slice());
+            log.put(22, &[if out.degraded { 1.0 } else { 0.0 }]);
+            log.put(23, &[0.0; M]);
+            log.put(24, &[0.0; M]);
             log.len += 1;
         }
         Ok(log)
@@ -455,6 +654,7 @@ fn check_state<const N: usize>(l: &DivergenceLimits, x: &PlantState<N>, t: f64) 
                 t,
                 quantity: format!("eta[{i}]"),
                 value: e,
+                kind: DivergenceKind::Numerical,
             });
         }
         if v.is_nan() || v.abs() > l.max_velocity {
@@ -462,6 +662,11 @@ fn check_state<const N: usize>(l: &DivergenceLimits, x: &PlantState<N>, t: f64) 
                 t,
                 quantity: format!("nu[{i}] (body velocity)"),
                 value: v,
+                kind: if v.is_nan() {
+                    DivergenceKind::Numerical
+                } else {
+                    DivergenceKind::Physical
+                },
             });
         }
     }
@@ -472,6 +677,7 @@ fn check_state<const N: usize>(l: &DivergenceLimits, x: &PlantState<N>, t: f64) 
                     t,
                     quantity: format!("eta[{i}] (position, m)"),
                     value: x.eta[i],
+                    kind: DivergenceKind::Physical,
                 });
             }
         }
@@ -480,6 +686,7 @@ fn check_state<const N: usize>(l: &DivergenceLimits, x: &PlantState<N>, t: f64) 
                 t,
                 quantity: "eta[4] (pitch theta near the Euler singularity at ±90°)".into(),
                 value: x.eta[4],
+                kind: DivergenceKind::Physical,
             });
         }
     }
@@ -506,11 +713,13 @@ fn diverged_from_error<const N: usize>(t: f64, e: &AuvError, eta: &SVector<f64, 
             t,
             quantity: "eta[4] (pitch at the Euler singularity)".into(),
             value: *theta,
+            kind: DivergenceKind::Physical,
         },
         other => Status::Diverged {
             t,
             quantity: format!("model evaluation failed ({other})"),
             value: eta.norm(),
+            kind: DivergenceKind::Numerical,
         },
     }
 }
@@ -590,5 +799,5 @@ pub fn open_loop<const N: usize, const M: usize, V: Vehicle<N>>(
 
 /// A fresh measurement-noise stream for `seed` (independent of the current's stream).
 pub fn noise_rng(seed: u64) -> ChaCha8Rng {
-    ChaCha8Rng::seed_from_u64(seed ^ 0x9E37_79B9_7F4A_7C15)
+    crate::seeds::rng(seed, crate::seeds::ETA_NOISE)
 }

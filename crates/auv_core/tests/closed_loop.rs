@@ -1,12 +1,12 @@
 //! Closed-loop tests of the paper's controller on the ODIN-like vehicle (Rust side).
 
+use auv_core::actuation::faults::FaultProfile;
+use auv_core::actuation::thrusters::odin_b;
 use auv_core::config::{self, ControllerConfig, ScenarioConfig, ThrusterConfig, VehicleConfig};
-use auv_core::controller::backstepping::BacksteppingSettings;
-use auv_core::current::CurrentParams;
-use auv_core::faults::FaultProfile;
+use auv_core::control::backstepping::BacksteppingSettings;
+use auv_core::environment::current::CurrentParams;
+use auv_core::guidance::trajectory::Trajectory;
 use auv_core::sim::Status;
-use auv_core::thrusters::odin_b;
-use auv_core::trajectory::Trajectory;
 use auv_core::vehicle::Fossen6Params;
 use std::f64::consts::PI;
 
@@ -43,6 +43,11 @@ fn odin_scenario(t_final: f64) -> ScenarioConfig {
         eta_noise_std: vec![],
         region: vec![],
         t_transient: 10.0,
+        // the paper's form: B⁺ allocation, no estimation, Eq. 9 guidance
+        allocation: Default::default(),
+        fault_estimation: Default::default(),
+        guidance: Default::default(),
+        recovery_window: 15.0,
     }
 }
 
@@ -138,13 +143,19 @@ fn true_model_no_current_no_limits_reaches_the_regions() {
 fn literal_fault_term_diverges_and_the_run_says_when_and_why() {
     let mut c = odin_scenario(100.0);
     if let ControllerConfig::Backstepping(s) = &mut c.controller {
-        s.fault_compensation = auv_core::controller::backstepping::FaultCompensation::Literal;
+        s.fault_compensation = auv_core::control::backstepping::FaultCompensation::Literal;
         s.eps1 = vec![0.1, 0.1, 0.1, 0.05, 0.05, 0.05];
     }
     c.faults = case2_faults(20.0);
     let (summary, log) = config::run_scenario(&c, true, &|| false).unwrap();
     match &summary.status {
-        Status::Diverged { t, quantity, value } => {
+        Status::Diverged {
+            t,
+            quantity,
+            value,
+            kind,
+        } => {
+            assert_eq!(*kind, auv_core::sim::DivergenceKind::Numerical);
             assert!(*t < 20.0, "t = {t}");
             assert!(
                 quantity.contains("u_cmd") || quantity.contains("nu"),

@@ -83,35 +83,45 @@ pub(crate) fn status_dict<'py>(py: Python<'py>, s: &Status) -> PyResult<Bound<'p
     d.set_item("message", s.message())?;
     match s {
         Status::Finished => {}
-        Status::Diverged { t, quantity, value } => {
+        Status::Diverged {
+            t,
+            quantity,
+            value,
+            kind,
+        } => {
             d.set_item("t", *t)?;
             d.set_item("quantity", quantity)?;
             d.set_item("value", *value)?;
+            d.set_item("kind", kind.name())?;
         }
         Status::Interrupted { t } => d.set_item("t", *t)?,
     }
     Ok(d)
 }
 
+/// The summary as a dict, field by field from its serde form (one definition in the core: a
+/// new field of `Summary` reaches Python with no change here). Lists of numbers become numpy
+/// arrays; JSON's null (a NaN in the core) becomes NaN.
 pub(crate) fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("status", status_dict(py, &s.status)?)?;
-    d.set_item("steps", s.steps)?;
-    d.set_item(
-        "max_abs_z1_after",
-        PyArray1::from_slice(py, &s.max_abs_z1_after),
-    )?;
-    d.set_item("region", PyArray1::from_slice(py, &s.region))?;
-    d.set_item("in_region_fraction", s.in_region_fraction)?;
-    d.set_item("in_region_after", s.in_region_after)?;
-    d.set_item("time_to_enter", s.time_to_enter)?;
-    d.set_item("energy_abs32", s.energy_abs32)?;
-    d.set_item("energy_sq", s.energy_sq)?;
-    d.set_item("max_abs_u_cmd", s.max_abs_u_cmd)?;
-    d.set_item("max_abs_u", s.max_abs_u)?;
-    d.set_item("max_abs_u_applied", s.max_abs_u_applied)?;
-    d.set_item("u_limit_violations", s.u_limit_violations)?;
-    d.set_item("constraint_active_steps", s.constraint_active_steps)?;
+    let v = serde_json::to_value(s)
+        .map_err(|e| InternalError::new_err(format!("summary not serialisable: {e}")))?;
+    let num = |x: &serde_json::Value| x.as_f64().unwrap_or(f64::NAN);
+    if let serde_json::Value::Object(map) = v {
+        for (k, x) in map {
+            match &x {
+                serde_json::Value::Object(_) => {} // the status, above
+                serde_json::Value::Array(a) => {
+                    let vals: Vec<f64> = a.iter().map(num).collect();
+                    d.set_item(k, PyArray1::from_vec(py, vals))?;
+                }
+                serde_json::Value::Bool(b) => d.set_item(k, *b)?,
+                serde_json::Value::Number(n) if n.is_u64() => d.set_item(k, n.as_u64())?,
+                _ => d.set_item(k, num(&x))?,
+            }
+        }
+    }
     Ok(d)
 }
 
@@ -120,7 +130,7 @@ fn log_dict<'py>(py: Python<'py>, log: Log, n_dof: usize) -> PyResult<Bound<'py,
     let rows = log.len;
     for (name, width, data) in log.columns {
         let arr = PyArray1::from_vec(py, data);
-        if name == "t" || name == "phi" || name == "clip_acted" {
+        if name == "t" || name == "phi" || name == "clip_acted" || name == "degraded" {
             d.set_item(name, arr)?;
         } else if name == "rho_hat" {
             d.set_item(name, arr.reshape([rows, 4, n_dof])?)?;

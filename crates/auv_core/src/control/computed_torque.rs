@@ -4,9 +4,11 @@
 //! instead of into a region, so the energy the region idea saves can be measured against it.
 
 use super::{ControlOutput, Controller};
+use crate::actuation::thrusters::ThrusterArray;
+use crate::allocation::Allocation;
 use crate::error::{check_non_negative, check_positive, check_vec, Result};
-use crate::reference::ReferenceModel;
-use crate::thrusters::ThrusterArray;
+use crate::guidance::reference::{Desired, PathEnvelope, ReferenceModel};
+use crate::guidance::{wrap_error, GuidanceConfig, ReferenceStart};
 use crate::vehicle::Vehicle;
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
@@ -58,6 +60,7 @@ pub struct ComputedTorque<const N: usize, const M: usize, V: Vehicle<N>> {
     kp: SVector<f64, N>,
     kd: SVector<f64, N>,
     pub reference: ReferenceModel<N>,
+    start: ReferenceStart,
     started: bool,
 }
 
@@ -75,11 +78,26 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ComputedTorque<N, M, V> {
             kp: SVector::from_column_slice(&settings.kp),
             kd: SVector::from_column_slice(&settings.kd),
             reference: ReferenceModel::new(settings.omega_n, settings.xi, SVector::zeros()),
+            start: ReferenceStart::Desired,
             started: false,
             nominal,
             thrusters,
             dt,
         })
+    }
+}
+
+impl<const N: usize, const M: usize, V: Vehicle<N>> ComputedTorque<N, M, V> {
+    /// Use the guidance `g` (reference form, start, angle wrapping); `capacity` per DOF.
+    pub fn with_guidance(
+        mut self,
+        g: &GuidanceConfig,
+        capacity: &SVector<f64, N>,
+        path: &PathEnvelope<N>,
+    ) -> Self {
+        self.reference.configure(g, &self.nominal, capacity, path);
+        self.start = g.start;
+        self
     }
 }
 
@@ -91,26 +109,35 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V>
         _t: f64,
         eta: &SVector<f64, N>,
         nu: &SVector<f64, N>,
-        eta_d: &SVector<f64, N>,
+        desired: &Desired<N>,
         u_prev: &SVector<f64, M>,
+        alloc: &mut Allocation<N, M>,
         out: &mut ControlOutput<N, M>,
     ) -> Result<()> {
+        let eta_d = &desired.eta;
+        let j = self.nominal.J(eta)?;
         if !self.started {
-            self.reference = ReferenceModel::new(self.reference.omega_n, self.reference.xi, *eta_d);
+            match self.start {
+                ReferenceStart::Desired => self.reference.restart(*eta_d, SVector::zeros()),
+                ReferenceStart::Measured => self.reference.restart(*eta, j * nu),
+            }
             self.started = true;
         }
-        let j = self.nominal.J(eta)?;
         let j_inv = self.nominal.J_inv(eta);
         let j_dot_nu = self.nominal.J_dot(eta, nu)? * nu;
-        let e = eta - self.reference.eta_r;
+        let e = wrap_error(eta - self.reference.eta_r, self.reference.wrap_angles);
         let e_dot = j * nu - self.reference.eta_r_dot;
-        let a =
-            self.reference.accel(eta_d) - self.kd.component_mul(&e_dot) - self.kp.component_mul(&e);
+        let a = self.reference.accel_for(desired)
+            - self.kd.component_mul(&e_dot)
+            - self.kp.component_mul(&e);
         let tau = self.nominal.mass() * (j_inv * (a - j_dot_nu)) + self.nominal.forces(eta, nu, nu);
-        let u_star = self.thrusters.b_pinv * tau;
         let (lo, hi) = self.thrusters.limits.window(u_prev, self.dt);
-        out.u_star = u_star;
-        out.u = u_star.zip_zip_map(&lo, &hi, |x, l, h| x.max(l).min(h));
+        let al = alloc.allocate(&tau, &lo, &hi);
+        out.u_star = al.u_star;
+        out.u = al.u;
+        out.tau = tau;
+        out.unattainable = al.unattainable;
+        out.degraded = al.degraded;
         out.z1 = e;
         out.z2 = e_dot;
         out.alpha = self.reference.eta_r_dot;
@@ -118,7 +145,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V>
         out.eta_d_adj = *eta_d;
         out.rho_hat = [SVector::zeros(); 4];
         out.phi = tau.norm();
-        self.reference.step(eta_d, self.dt);
+        self.reference.step_for(desired, self.dt);
         Ok(())
     }
 }

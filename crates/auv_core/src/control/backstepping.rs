@@ -8,10 +8,12 @@
 //! so no 6×6 inversion is done in the loop (M̂⁻¹ and B⁺ are computed once).
 
 use super::{ControlOutput, Controller};
+use crate::actuation::thrusters::ThrusterArray;
+use crate::allocation::Allocation;
 use crate::error::{check_non_negative, check_positive, check_vec, AuvError, Result};
+use crate::guidance::reference::{Desired, PathEnvelope, ReferenceModel};
+use crate::guidance::{soft_clamp, wrap_error, GuidanceConfig, ReferenceStart};
 use crate::lyapunov::{p_all, sgn_eps, sgn_eps_and_derivative};
-use crate::reference::ReferenceModel;
-use crate::thrusters::ThrusterArray;
 use crate::vehicle::Vehicle;
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -176,6 +178,10 @@ pub struct Backstepping<const N: usize, const M: usize, V: Vehicle<N>> {
     /// M̂⁻¹ B, computed once (Eq. 24).
     minv_b: SMatrix<f64, N, M>,
     started: bool,
+    /// Where η_R starts (guidance).
+    start: ReferenceStart,
+    /// z1, z2 through the tube's soft clamp (guidance).
+    tube: bool,
 }
 
 /// Per-step quantities the law is evaluated with (twice when Eq. 24 is on).
@@ -197,8 +203,12 @@ struct Terms<const N: usize> {
 }
 
 /// Intermediate quantities of one evaluation of the law.
+#[derive(Clone, Copy)]
 struct Law<const N: usize, const M: usize> {
+    /// B⁺ applied to each part, as the paper writes it (u0 + u1 + u2).
     u: SVector<f64, M>,
+    /// The body wrench τ0 + τ1 + τ2 (for the other allocators).
+    tau: SVector<f64, N>,
     phi: f64,
 }
 
@@ -223,6 +233,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
             rho_hat: [SVector::zeros(); 4],
             minv_b,
             started: false,
+            start: ReferenceStart::Desired,
+            tube: false,
             nominal,
             thrusters,
             dt,
@@ -230,9 +242,23 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
         })
     }
 
+    /// Use the guidance `g` (reference form and limits, start, angle wrapping, tube);
+    /// `capacity` is the thrust capacity per DOF (for the derived limits).
+    pub fn with_guidance(
+        mut self,
+        g: &GuidanceConfig,
+        capacity: &SVector<f64, N>,
+        path: &PathEnvelope<N>,
+    ) -> Self {
+        self.reference.configure(g, &self.nominal, capacity, path);
+        self.start = g.start;
+        self.tube = g.tube;
+        self
+    }
+
     /// Reset the internal state (reference model at rest on `eta_d0`, ρ̂ = 0).
     pub fn reset(&mut self, eta_d0: &SVector<f64, N>) {
-        self.reference = ReferenceModel::new(self.settings.omega_n, self.settings.xi, *eta_d0);
+        self.reference.restart(*eta_d0, SVector::zeros());
         self.rho_hat = [SVector::zeros(); 4];
         self.started = true;
     }
@@ -251,22 +277,27 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
         let w = j_inv.transpose() * tau_b;
         let phi = w.norm();
         let u0 = b_pinv * tau_b;
+
         // Eq. 19b: −B⁺ J^T M̂_η (ρ̂0 + ρ̂1‖η̇‖ + ρ̂2‖η̇‖²) ⊙ sgn(z2), J^T M̂_η = M̂ J⁻¹
         let r = &self.rho_hat;
         let bound =
             (r[0] + r[1] * eta_dot_norm + r[2] * (eta_dot_norm * eta_dot_norm)).component_mul(s2);
-        let u1 = -(b_pinv * (m_hat * (j_inv * bound)));
-        let u2 = match st.fault_compensation {
+        let w1 = m_hat * (j_inv * bound);
+        let u1 = -(b_pinv * w1);
+        let (u2, w2) = match st.fault_compensation {
             FaultCompensation::Literal => {
-                -(b_pinv * (j.transpose() * r[3].component_mul(s2))) * phi
+                let w = j.transpose() * r[3].component_mul(s2);
+                (-(b_pinv * w) * phi, w * phi)
             }
             FaultCompensation::AppliedBound => {
-                -(b_pinv * (j.transpose() * r[3].component_mul(&tm.phi_eta).component_mul(&tm.psi)))
+                let w = j.transpose() * r[3].component_mul(&tm.phi_eta).component_mul(&tm.psi);
+                (-(b_pinv * w), w)
             }
-            FaultCompensation::Off => SVector::zeros(),
+            FaultCompensation::Off => (SVector::zeros(), SVector::zeros()),
         };
         Law {
             u: u0 + u1 + u2,
+            tau: tau_b - w1 - w2,
             phi,
         }
     }
@@ -278,45 +309,63 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         _t: f64,
         eta: &SVector<f64, N>,
         nu: &SVector<f64, N>,
-        eta_d: &SVector<f64, N>,
+        desired: &Desired<N>,
         u_prev: &SVector<f64, M>,
+        alloc: &mut Allocation<N, M>,
         out: &mut ControlOutput<N, M>,
     ) -> Result<()> {
-        if !self.started {
+        let eta_d = &desired.eta;
+        let first = !self.started;
+        if first {
             self.reset(eta_d);
+        }
+        let (j, j_inv, j_dot_nu) = self.nominal.J_all(eta, nu)?;
+        if first && self.start == ReferenceStart::Measured {
+            self.reference.restart(*eta, j * nu);
         }
         let st = &self.settings;
         let (k, g1) = (st.k, st.g1);
-        let (j, j_inv, j_dot_nu) = self.nominal.J_all(eta, nu)?;
         let n_hat = self.nominal.forces(eta, nu, nu);
         let eta_dot = j * nu;
         let eta_dot_norm = eta_dot.norm();
         let eta_r = self.reference.eta_r;
         let eta_r_dot = self.reference.eta_r_dot;
         // Eq. 10
-        let z1 = eta - eta_r;
+        let z1 = wrap_error(eta - eta_r, self.reference.wrap_angles);
         let z1_dot = eta_dot - eta_r_dot;
         // Eq. 15 and its derivative df/dz1 (elementwise)
         let mut f = SVector::<f64, N>::zeros();
         let mut fp = SVector::<f64, N>::zeros();
         for i in 0..N {
-            let [p0, p1, p2, p3] = p_all(z1[i], self.eps1[i], k);
+            // the tube (guidance): the law sees z1 through a soft clamp at 2ε1..3ε1
+            let (zl, dz) = if self.tube {
+                soft_clamp(z1[i], 2.0 * self.eps1[i], self.eps1[i])
+            } else {
+                (z1[i], 1.0)
+            };
+            let [p0, p1, p2, p3] = p_all(zl, self.eps1[i], k);
             let _ = p0;
-            let (s1, s1p) = sgn_eps_and_derivative(z1[i], self.eps1[i]);
+            let (s1, s1p) = sgn_eps_and_derivative(zl, self.eps1[i]);
             let a = k * p3 + p2;
-            let ap = (k * k * p3 + 2.0 * k * p2 + p1) * z1[i].signum();
+            let ap = (k * k * p3 + 2.0 * k * p2 + p1) * zl.signum();
             let c = self.eps2[i] + self.sigma[i];
             f[i] = -(g1 + 0.25) * a * s1 - c * s1;
-            fp[i] = -(g1 + 0.25) * (ap * s1 + a * s1p) - c * s1p;
+            fp[i] = (-(g1 + 0.25) * (ap * s1 + a * s1p) - c * s1p) * dz;
         }
         let alpha = f + eta_r_dot;
         let z2 = eta_dot - alpha;
+        // the tube for z2 (2ε2..3ε2); identity for the paper
+        let z2l = if self.tube {
+            SVector::<f64, N>::from_fn(|i, _| soft_clamp(z2[i], 2.0 * self.eps2[i], self.eps2[i]).0)
+        } else {
+            z2
+        };
         let mut s2 = SVector::<f64, N>::zeros();
         let mut p1z2 = SVector::<f64, N>::zeros();
         let mut g = SVector::<f64, N>::zeros();
         for i in 0..N {
-            let [_, p1, p2, _] = p_all(z2[i], self.eps2[i], k);
-            s2[i] = sgn_eps(z2[i], self.eps2[i]);
+            let [_, p1, p2, _] = p_all(z2l[i], self.eps2[i], k);
+            s2[i] = sgn_eps(z2l[i], self.eps2[i]);
             p1z2[i] = p1;
             g[i] = k * p2 + p1;
         }
@@ -325,9 +374,9 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         let mut psi = SVector::<f64, N>::zeros();
         let mut g_adapt = SVector::<f64, N>::zeros();
         for i in 0..N {
-            let d = z2[i].abs() - self.eps2[i];
+            let d = z2l[i].abs() - self.eps2[i];
             let sig = self.sigma[i].max(1e-6);
-            psi[i] = z2[i].signum() * (d.max(0.0) / sig).tanh();
+            psi[i] = z2l[i].signum() * (d.max(0.0) / sig).tanh();
             g_adapt[i] = ((d - 0.5 * sig).max(0.0) / sig).tanh();
         }
         let phi_eta = if st.fault_compensation == FaultCompensation::AppliedBound {
@@ -351,28 +400,62 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             eta_dot_norm,
         };
         // Eq. 9 with the raw η_d, then α̇ = df/dt + η̈_R
-        let eta_r_ddot = self.reference.accel(eta_d);
+        let eta_r_ddot = self.reference.accel_for(desired);
         let fz = fp.component_mul(&z1_dot);
         let law_star = self.law(&(fz + eta_r_ddot), &terms);
-        let u_star = law_star.u;
-        // Eq. 22: the single constraint window from the previous applied thrust
         let (lo, hi) = self.thrusters.limits.window(u_prev, self.dt);
-        let u_clip = u_star.zip_zip_map(&lo, &hi, |x, l, h| x.max(l).min(h));
         let mut alpha_dot = fz + eta_r_ddot;
-        let (law_final, eta_d_adj) = if st.adjust {
-            // Eq. 24: η'_d = η_d + (ω_n² J^T M̂_η)⁻¹ B u*(δ(u*) − 1) = η_d + J M̂⁻¹ B (clip(u*) − u*) / ω_n²
-            let shift_acc = j * (self.minv_b * (u_clip - u_star));
-            let wn2 = st.omega_n * st.omega_n;
-            let eta_d_adj = eta_d + shift_acc / wn2;
-            alpha_dot += shift_acc;
-            let law = self.law(&(fz + eta_r_ddot + shift_acc), &terms);
-            (law, eta_d_adj)
+        let wn2 = st.omega_n * st.omega_n;
+        let (u_star, u_final, phi_final, eta_d_adj, unattainable, degraded) = if alloc.is_paper() {
+            let u_star = law_star.u;
+            // Eq. 22: the single constraint window from the previous applied thrust
+            let u_clip = u_star.zip_zip_map(&lo, &hi, |x, l, h| x.max(l).min(h));
+            let lost = self.thrusters.b * (u_star - u_clip);
+            let degraded = lost.iter().any(|x| *x != 0.0);
+            let (law_final, eta_d_adj) = if st.adjust {
+                // Eq. 24: η'_d = η_d + (ω_n² J^T M̂_η)⁻¹ B u*(δ(u*) − 1) = η_d + J M̂⁻¹ B (clip(u*) − u*) / ω_n²
+                let shift_acc = j * (self.minv_b * (u_clip - u_star));
+                let eta_d_adj = eta_d + shift_acc / wn2;
+                alpha_dot += shift_acc;
+                let law = self.law(&(fz + eta_r_ddot + shift_acc), &terms);
+                (law, eta_d_adj)
+            } else {
+                (law_star, *eta_d)
+            };
+            (
+                u_star,
+                law_final.u,
+                law_final.phi,
+                eta_d_adj,
+                lost,
+                degraded,
+            )
         } else {
-            (law_star, *eta_d)
+            // the shared allocator; Eq. 24 from the wrench it could not deliver (re-evaluating
+            // the law with the shifted α̇ would demand exactly the delivered wrench)
+            let al = alloc.allocate(&law_star.tau, &lo, &hi);
+            let eta_d_adj = if st.adjust {
+                let shift_acc = j * (self.nominal.mass_inv() * (-al.unattainable));
+                alpha_dot += shift_acc;
+                eta_d + shift_acc / wn2
+            } else {
+                *eta_d
+            };
+            (
+                al.u_star,
+                al.u,
+                law_star.phi,
+                eta_d_adj,
+                al.unattainable,
+                al.degraded,
+            )
         };
         // report what was used this step
         out.u_star = u_star;
-        out.u = law_final.u;
+        out.u = u_final;
+        out.tau = law_star.tau;
+        out.unattainable = unattainable;
+        out.degraded = degraded;
         out.z1 = z1;
         out.z2 = z2;
         out.alpha = alpha;
@@ -380,7 +463,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         out.eta_r = eta_r;
         out.eta_d_adj = eta_d_adj;
         out.rho_hat = self.rho_hat;
-        out.phi = law_final.phi;
+        out.phi = phi_final;
         // Eq. 20a–d, explicit Euler over T
         let dt = self.dt;
         let gm = &self.gamma;
@@ -391,7 +474,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             FaultCompensation::Literal => {
                 // Γ3 M̂_η⁻¹ (kP2 + P1) φ with M̂_η⁻¹ = J M̂⁻¹ J^T
                 let minv_eta_g = j * (self.nominal.mass_inv() * (j.transpose() * g));
-                self.rho_hat[3] += gm[3].component_mul(&minv_eta_g) * (dt * law_final.phi);
+                self.rho_hat[3] += gm[3].component_mul(&minv_eta_g) * (dt * phi_final);
             }
             FaultCompensation::AppliedBound => {
                 // only the diagonal of M̂_η⁻¹ = J M̂⁻¹ J^T is needed: (J M̂⁻¹ J^T)_ii = J_i· M̂⁻¹ J_i·^T
@@ -407,7 +490,13 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             FaultCompensation::Off => {}
         }
         // Eq. 9 driven by η'_d over one interval
-        self.reference.step(&eta_d_adj, dt);
+        self.reference.step_for(
+            &Desired {
+                eta: eta_d_adj,
+                ..*desired
+            },
+            dt,
+        );
         Ok(())
     }
 }

@@ -6,7 +6,6 @@
 
 use crate::error::{check_finite, check_non_negative, check_positive, Result};
 use nalgebra::Vector3;
-use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -87,7 +86,7 @@ impl GaussMarkovCurrent {
             vc: params.v0,
             w_std: params.w_var.sqrt(),
             beta_std: params.beta_var_deg2.sqrt().to_radians(),
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng: crate::seeds::rng(seed, crate::seeds::CURRENT),
             params,
         })
     }

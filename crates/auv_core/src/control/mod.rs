@@ -1,14 +1,18 @@
-//! Controllers that close the loop: the paper's backstepping adaptive region-tracking
+//! Control laws that close the loop: the paper's backstepping adaptive region-tracking
 //! fault-tolerant controller ([`backstepping`]), the region-potential-function comparison
 //! controller of Li et al. (2010) / Ismail et al. (2014) ([`rpf`]), and a precise-tracking
 //! computed-torque baseline ([`computed_torque`]). All run at the control interval T with a
-//! zero-order hold and see the previously applied thrust u(t − T).
+//! zero-order hold and see the previously applied thrust u(t − T). Each law computes a body
+//! wrench τ and hands it to the shared allocator ([`crate::allocation`]), which returns the
+//! thrust commands; the paper's allocator reproduces the paper's B⁺ path to the bit.
 
 pub mod backstepping;
 pub mod computed_torque;
 pub mod rpf;
 
+use crate::allocation::Allocation;
 use crate::error::Result;
+use crate::guidance::reference::Desired;
 use crate::vehicle::Vehicle;
 use nalgebra::SVector;
 
@@ -36,6 +40,12 @@ pub struct ControlOutput<const N: usize, const M: usize> {
     pub rho_hat: [SVector<f64, N>; 4],
     /// φ of Eq. 19c (norm of the earth-frame bracket).
     pub phi: f64,
+    /// The body wrench the law demanded (N, N·m): τ0 + τ1 + τ2 of Eq. 19 for backstepping.
+    pub tau: SVector<f64, N>,
+    /// The part of the demand the allocator could not deliver (N, N·m).
+    pub unattainable: SVector<f64, N>,
+    /// The demand was not attainable within the thrusters' limits.
+    pub degraded: bool,
 }
 
 impl<const N: usize, const M: usize> Default for ControlOutput<N, M> {
@@ -51,21 +61,27 @@ impl<const N: usize, const M: usize> Default for ControlOutput<N, M> {
             eta_d_adj: SVector::zeros(),
             rho_hat: [SVector::zeros(); 4],
             phi: 0.0,
+            tau: SVector::zeros(),
+            unattainable: SVector::zeros(),
+            degraded: false,
         }
     }
 }
 
 /// One controller of the closed loop, for N DOF and M thrusters.
 pub trait Controller<const N: usize, const M: usize, V: Vehicle<N>>: Send {
-    /// Compute the command at time `t` from the measured η, ν, the desired η_d(t) and the
-    /// previously applied thrust; updates the controller's internal state by one interval.
+    /// Compute the command at time `t` from the measured η, ν, the desired motion (η_d(t),
+    /// and η̇_d, η̈_d where the guidance needs them) and the previously applied thrust, through
+    /// the allocator `alloc`; updates the controller's internal state by one interval.
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         t: f64,
         eta: &SVector<f64, N>,
         nu: &SVector<f64, N>,
-        eta_d: &SVector<f64, N>,
+        desired: &Desired<N>,
         u_prev: &SVector<f64, M>,
+        alloc: &mut Allocation<N, M>,
         out: &mut ControlOutput<N, M>,
     ) -> Result<()>;
 }

@@ -12,9 +12,11 @@
 //! ν̇_r = J⁻¹ (η̈_r − J̇ ν_r). θ̂(0) is read off the nominal model. The thrust is u = B⁺ τ.
 
 use super::{ControlOutput, Controller};
+use crate::actuation::thrusters::ThrusterArray;
+use crate::allocation::Allocation;
 use crate::error::{check_non_negative, check_positive, check_vec, AuvError, Result};
-use crate::thrusters::ThrusterArray;
-use crate::trajectory::Trajectory;
+use crate::guidance::reference::Desired;
+use crate::guidance::trajectory::Trajectory;
 use crate::vehicle::Vehicle;
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -195,8 +197,9 @@ impl<const M: usize, V: Vehicle<6>> Controller<6, M, V> for Rpf<M, V> {
         t: f64,
         eta: &SVector<f64, 6>,
         nu: &SVector<f64, 6>,
-        _eta_d: &SVector<f64, 6>,
+        _desired: &Desired<6>,
         u_prev: &SVector<f64, M>,
+        alloc: &mut Allocation<6, M>,
         out: &mut ControlOutput<6, M>,
     ) -> Result<()> {
         let (eta_d, eta_d_dot, eta_d_ddot) = trajectory_derivatives::<6>(&self.trajectory, t);
@@ -224,10 +227,13 @@ impl<const M: usize, V: Vehicle<6>> Controller<6, M, V> for Rpf<M, V> {
         y[(1, 12)] = -cth * sphi;
         y[(2, 12)] = -cth * cphi;
         let tau = -self.kv.component_mul(&s) - j.transpose() * xi + y * self.theta_hat;
-        let u_star = self.thrusters.b_pinv * tau;
         let (lo, hi) = self.thrusters.limits.window(u_prev, self.dt);
-        out.u_star = u_star;
-        out.u = u_star.zip_zip_map(&lo, &hi, |x, l, h| x.max(l).min(h));
+        let al = alloc.allocate(&tau, &lo, &hi);
+        out.u_star = al.u_star;
+        out.u = al.u;
+        out.tau = tau;
+        out.unattainable = al.unattainable;
+        out.degraded = al.degraded;
         out.z1 = de;
         out.z2 = s;
         out.alpha = eta_r_dot;

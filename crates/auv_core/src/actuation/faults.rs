@@ -160,6 +160,19 @@ impl FaultProfile {
     }
 
     /// The stuck output (N) at time t, if the thruster is stuck then.
+    /// When the fault starts (None for a healthy profile).
+    pub fn onset(&self) -> Option<f64> {
+        match *self {
+            FaultProfile::None => None,
+            FaultProfile::Eq26 { onset }
+            | FaultProfile::Eq27 { onset, .. }
+            | FaultProfile::Total { onset }
+            | FaultProfile::Constant { onset, .. }
+            | FaultProfile::Intermittent { onset, .. }
+            | FaultProfile::Stuck { onset, .. } => Some(onset),
+        }
+    }
+
     #[inline]
     pub fn stuck(&self, t: f64) -> Option<f64> {
         match *self {
@@ -207,6 +220,14 @@ impl<const M: usize> FaultSet<M> {
     }
 
     /// Override the applied thrust of stuck thrusters (in place).
+    /// The earliest time any thruster's fault starts (+∞ for a healthy set).
+    pub fn first_onset(&self) -> f64 {
+        self.profiles
+            .iter()
+            .filter_map(|p| p.onset())
+            .fold(f64::INFINITY, f64::min)
+    }
+
     #[inline]
     pub fn apply_stuck(&self, t: f64, applied: &mut SVector<f64, M>) {
         for i in 0..M {

@@ -219,7 +219,24 @@ impl Trajectory {
         self.eval_into(t, v.as_mut_slice());
         v
     }
+
+    /// (η̇_d(t), η̈_d(t)) by central differences over ±[`DERIV_STEP`]: exact to ~1e-6 for the
+    /// analytic trajectories; for a sampled one, the slope of its segments (and a short
+    /// acceleration pulse at each knot, which the saturated reference model bounds).
+    #[inline]
+    pub fn derivs<const N: usize>(
+        &self,
+        t: f64,
+        at_t: &SVector<f64, N>,
+    ) -> (SVector<f64, N>, SVector<f64, N>) {
+        let h = DERIV_STEP;
+        let (p, m) = (self.eval::<N>(t + h), self.eval::<N>(t - h));
+        ((p - m) / (2.0 * h), (p - at_t * 2.0 + m) / (h * h))
+    }
 }
+
+/// Step (s) of the central differences in [`Trajectory::derivs`].
+pub const DERIV_STEP: f64 = 1e-3;
 
 #[cfg(test)]
 mod tests {

@@ -1,0 +1,5 @@
+//! Actuation, between the allocator's command and the wrench on the vehicle: the thruster
+//! layout B and its limits ([`thrusters`]), and thruster faults K(t) of Eq. 4 ([`faults`]).
+
+pub mod faults;
+pub mod thrusters;

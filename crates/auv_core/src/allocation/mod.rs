@@ -1,0 +1,447 @@
+//! Control allocation: the body wrench τ a control law demands → one thrust command per
+//! thruster, within the thrusters' amplitude and rate limits, given what is known of their
+//! faults (Johansen & Fossen 2013, "Control allocation — A survey", Automatica 49:1087–1103).
+//!
+//! Four allocators, selected per scenario ([`AllocationConfig`]):
+//!
+//! - `paper`: the paper's path, u = B⁺τ with the constraint transfer of Eq. 22 (and, in the
+//!   backstepping law, the desired-trajectory adjustment of Eq. 24). Blind to faults.
+//! - `pseudo_inverse`: u = B⁺(τ − τ_stuck), clipped to the window of Eq. 22.
+//! - `weighted`: the effectiveness-weighted pseudo-inverse of B_eff = B diag(ê) with the lost
+//!   thrusters' columns removed, u = W B_effᵀ (B_eff W B_effᵀ)⁻¹ (τ − τ_stuck), W = diag(ê),
+//!   clipped to the window (recomputed only when the estimate changes).
+//! - `constrained`: min ‖W_v (B_eff u − (τ − τ_stuck))‖² + ε ‖W_u u‖² subject to the window
+//!   u_lo ≤ u ≤ u_hi exactly (amplitude and rate, Eq. 21–22), solved by Härkegård's active-set
+//!   method for weighted least squares (Härkegård 2002, "Efficient active set algorithms for
+//!   solving constrained least squares problems in aircraft control allocation", IEEE CDC;
+//!   the `wls_alloc` of QCAT), warm-started from the previous step's solution and working
+//!   set ([`wls`]).
+//!
+//! Every allocator reports the part of the demand it could not deliver (`unattainable`, in the
+//! wrench's units) and a `degraded` flag; a thruster estimated stuck contributes its estimated
+//! thrust as a known wrench τ_stuck = Σ b_i s_i.
+
+pub mod wls;
+
+use crate::actuation::thrusters::ThrusterArray;
+use crate::error::{check_non_negative, check_positive, AuvError, Result};
+use crate::estimation::FaultEstimate;
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+/// Effectiveness below which a thruster is treated as lost: its column leaves B_eff and its
+/// command is driven to zero.
+pub const LOST_EFFECTIVENESS: f64 = 0.2;
+
+fn default_regularization() -> f64 {
+    1e-9
+}
+fn default_max_iterations() -> usize {
+    100
+}
+
+/// Which allocator maps the law's wrench to thrust commands, and its settings.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum AllocationConfig {
+    /// The paper: B⁺ with Eq. 22 (and Eq. 24 in the backstepping law); blind to faults.
+    #[default]
+    Paper,
+    /// B⁺ of the healthy thrusters, minus the estimated stuck wrench, clipped to the window.
+    PseudoInverse,
+    /// Effectiveness-weighted pseudo-inverse, lost columns removed, clipped to the window.
+    Weighted,
+    /// Box-constrained weighted least squares by an active-set method.
+    Constrained {
+        /// W_v: weight of each wrench component's error (per DOF; empty: 1 / the DOF's thrust
+        /// capacity Σ_j |B_ij| max(|u_min,j|, u_max,j), so that errors are compared as
+        /// fractions of what the thrusters can do).
+        #[serde(default)]
+        wrench_weights: Vec<f64>,
+        /// ε: weight of the thrust norm ‖u / u_ref‖² against the wrench error (dimensionless;
+        /// small: the wrench comes first).
+        #[serde(default = "default_regularization")]
+        regularization: f64,
+        /// Iteration limit of the active-set method (each iteration adds or drops one bound).
+        #[serde(default = "default_max_iterations")]
+        max_iterations: usize,
+    },
+}
+
+impl AllocationConfig {
+    /// The name used in scenarios and logs.
+    pub fn name(&self) -> &'static str {
+        match self {
+            AllocationConfig::Paper => "paper",
+            AllocationConfig::PseudoInverse => "pseudo_inverse",
+            AllocationConfig::Weighted => "weighted",
+            AllocationConfig::Constrained { .. } => "constrained",
+        }
+    }
+
+    /// The constrained allocator with its default settings.
+    pub fn constrained() -> Self {
+        AllocationConfig::Constrained {
+            wrench_weights: vec![],
+            regularization: default_regularization(),
+            max_iterations: default_max_iterations(),
+        }
+    }
+}
+
+/// What the allocator made of one demand.
+#[derive(Clone, Copy, Debug)]
+pub struct AllocationOutput<const N: usize, const M: usize> {
+    /// The thrust commands (N), inside the window for every allocator but `paper`'s
+    /// backstepping path (whose Eq. 24 output the thrusters clip).
+    pub u: SVector<f64, M>,
+    /// The unconstrained solution (B⁺ or the weighted pseudo-inverse of the demand; for
+    /// `constrained`, the same weighted pseudo-inverse before the limits).
+    pub u_star: SVector<f64, M>,
+    /// τ − τ_stuck − B_eff u: the part of the demand the commands do not deliver (N, N·m),
+    /// as far as the allocator knows the faults.
+    pub unattainable: SVector<f64, N>,
+    /// True when the demand was not attainable within the limits (a component of
+    /// `unattainable` above 1e-6 of its DOF's capacity).
+    pub degraded: bool,
+    /// Active-set iterations (constrained), 0 otherwise.
+    pub iterations: usize,
+}
+
+impl<const N: usize, const M: usize> Default for AllocationOutput<N, M> {
+    fn default() -> Self {
+        AllocationOutput {
+            u: SVector::zeros(),
+            u_star: SVector::zeros(),
+            unattainable: SVector::zeros(),
+            degraded: false,
+            iterations: 0,
+        }
+    }
+}
+
+/// The allocator of a closed loop: the thruster layout, the latest fault estimate and the
+/// allocator's warm-start state. One per simulation; constants computed once.
+#[derive(Clone, Debug)]
+pub struct Allocation<const N: usize, const M: usize> {
+    pub config: AllocationConfig,
+    pub thrusters: ThrusterArray<N, M>,
+    /// The fault estimate the next allocation uses (written by the simulation loop).
+    pub estimate: FaultEstimate<M>,
+    /// Thrust capacity per DOF, Σ_j |B_ij| max(|u_min,j|, u_max,j) (N, N·m).
+    pub capacity: SVector<f64, N>,
+    /// Effectiveness used for B_eff (0 for lost or stuck thrusters).
+    eff: SVector<f64, M>,
+    b_eff: SMatrix<f64, N, M>,
+    /// Weighted pseudo-inverse of B_eff (weighted allocator).
+    pinv_eff: SMatrix<f64, M, N>,
+    /// Known wrench of the stuck thrusters.
+    tau_stuck: SVector<f64, N>,
+    wls: wls::Wls<N, M>,
+    /// The effectiveness B_eff was built for (recomputed when it moves by > 1e-3).
+    built_for: SVector<f64, M>,
+    /// Probing signal: amplitude per thruster (N), 0 for none.
+    excitation: SVector<f64, M>,
+    /// Projector onto the null space of B_eff, lost thrusters' rows zeroed.
+    null_proj: SMatrix<f64, M, M>,
+    dt: f64,
+    step: u64,
+}
+
+impl<const N: usize, const M: usize> Allocation<N, M> {
+    /// Validate the settings for this thruster array.
+    pub fn new(config: AllocationConfig, thrusters: ThrusterArray<N, M>) -> Result<Self> {
+        let b = thrusters.b;
+        let lim = &thrusters.limits;
+        let u_ref = SVector::<f64, M>::from_fn(|j, _| lim.u_min[j].abs().max(lim.u_max[j]));
+        let capacity = SVector::<f64, N>::from_fn(|i, _| {
+            (0..M).map(|j| b[(i, j)].abs() * u_ref[j]).sum::<f64>()
+        });
+        let (mut wv, mut eps, mut iters) = (
+            capacity.map(|c| 1.0 / c),
+            default_regularization(),
+            default_max_iterations(),
+        );
+        if let AllocationConfig::Constrained {
+            wrench_weights,
+            regularization,
+            max_iterations,
+        } = &config
+        {
+            if !wrench_weights.is_empty() {
+                if wrench_weights.len() != N {
+                    return Err(AuvError::invalid(
+                        "allocation.wrench_weights",
+                        format!("{} values", wrench_weights.len()),
+                        format!("{N} weights (one per DOF) or none"),
+                    ));
+                }
+                for (i, w) in wrench_weights.iter().enumerate() {
+                    check_positive(&format!("allocation.wrench_weights[{i}]"), *w)?;
+                }
+                wv = SVector::from_column_slice(wrench_weights);
+            }
+            check_non_negative("allocation.regularization", *regularization)?;
+            if *regularization > 1.0 {
+                return Err(AuvError::invalid(
+                    "allocation.regularization",
+                    *regularization,
+                    "a number in [0, 1] (the wrench error must dominate the thrust norm)",
+                ));
+            }
+            if *max_iterations == 0 || *max_iterations > 10_000 {
+                return Err(AuvError::invalid(
+                    "allocation.max_iterations",
+                    *max_iterations,
+                    "an integer in 1..=10000",
+                ));
+            }
+            (eps, iters) = (*regularization, *max_iterations);
+        }
+        let wls = wls::Wls::new(wv, u_ref.map(|u| 1.0 / u), eps.max(1e-12), iters);
+        let mut a = Allocation {
+            config,
+            estimate: FaultEstimate::healthy(),
+            capacity,
+            eff: SVector::repeat(1.0),
+            b_eff: b,
+            pinv_eff: thrusters.b_pinv,
+            tau_stuck: SVector::zeros(),
+            wls,
+            built_for: SVector::repeat(f64::NAN),
+            excitation: SVector::zeros(),
+            null_proj: SMatrix::zeros(),
+            dt: 1.0,
+            step: 0,
+            thrusters,
+        };
+        a.refresh();
+        Ok(a)
+    }
+
+    /// Add a probing signal of `fraction` × each thruster's limit to every allocation: a sum
+    /// of sinusoids at distinct frequencies (0.31 + 0.17 i Hz for thruster i) projected onto
+    /// the null space of the healthy thrusters' B_eff, so that it produces no wrench while every
+    /// thruster is as believed, and excites the fault estimator. Ignored by `paper`. `dt` is the
+    /// control interval (s).
+    pub fn set_excitation(&mut self, fraction: f64, dt: f64) {
+        let lim = &self.thrusters.limits;
+        self.excitation = SVector::from_fn(|j, _| fraction * lim.u_min[j].abs().min(lim.u_max[j]));
+        self.dt = dt;
+        self.built_for = SVector::repeat(f64::NAN);
+        self.refresh();
+    }
+
+    /// The probing signal at the current step (N).
+    fn probe(&self) -> SVector<f64, M> {
+        let t = self.step as f64 * self.dt;
+        let s = SVector::<f64, M>::from_fn(|j, _| {
+            let f = 0.31 + 0.17 * j as f64;
+            self.excitation[j] * (std::f64::consts::TAU * f * t + 1.3 * j as f64).sin()
+        });
+        self.null_proj * s
+    }
+
+    /// True for the paper's allocator (B⁺ with Eq. 22/24).
+    #[inline]
+    pub fn is_paper(&self) -> bool {
+        matches!(self.config, AllocationConfig::Paper)
+    }
+
+    /// Rebuild B_eff, the weighted pseudo-inverse and τ_stuck from the estimate when it moved.
+    fn refresh(&mut self) {
+        let est = &self.estimate;
+        let eff = SVector::<f64, M>::from_fn(|j, _| {
+            let e = est.effectiveness[j];
+            if est.stuck[j] || e < LOST_EFFECTIVENESS {
+                0.0
+            } else {
+                e.min(1.0)
+            }
+        });
+        let b = &self.thrusters.b;
+        self.tau_stuck = SVector::zeros();
+        for j in 0..M {
+            if est.stuck[j] {
+                self.tau_stuck += b.column(j) * est.stuck_thrust[j];
+            }
+        }
+        if (eff - self.built_for).abs().max() <= 1e-3 {
+            self.eff = eff;
+            return;
+        }
+        self.eff = eff;
+        self.built_for = eff;
+        self.b_eff = SMatrix::from_fn(|i, j| b[(i, j)] * eff[j]);
+        // W B_effᵀ (B_eff W B_effᵀ)⁻¹ with W = diag(ê); a small ridge keeps it defined when
+        // the remaining thrusters lose rank in some DOF
+        let w = SMatrix::<f64, M, M>::from_diagonal(&eff);
+        let bw = self.b_eff * w;
+        let g = bw * self.b_eff.transpose() + SMatrix::<f64, N, N>::identity() * 1e-9;
+        self.pinv_eff = match g.try_inverse() {
+            Some(gi) => bw.transpose() * gi,
+            None => SMatrix::zeros(),
+        };
+        self.wls.set_b(&self.b_eff, &eff);
+        if self.excitation.iter().any(|e| *e > 0.0) {
+            let mut p = SMatrix::<f64, M, M>::identity() - self.pinv_eff * self.b_eff;
+            for j in 0..M {
+                if eff[j] == 0.0 {
+                    p.row_mut(j).fill(0.0);
+                }
+            }
+            self.null_proj = p;
+        }
+    }
+
+    /// Allocate the demand `tau` (N, N·m) within the window [lo, hi] (N) of Eq. 22.
+    pub fn allocate(
+        &mut self,
+        tau: &SVector<f64, N>,
+        lo: &SVector<f64, M>,
+        hi: &SVector<f64, M>,
+    ) -> AllocationOutput<N, M> {
+        let clip = |u: &SVector<f64, M>| u.zip_zip_map(lo, hi, |x, l, h| x.max(l).min(h));
+        let (u_star, mut u, iterations) = match self.config {
+            AllocationConfig::Paper => {
+                let u_star = self.thrusters.b_pinv * tau;
+                (u_star, clip(&u_star), 0)
+            }
+            AllocationConfig::PseudoInverse => {
+                self.refresh();
+                let u_star = self.thrusters.b_pinv * (tau - self.tau_stuck);
+                (u_star, clip(&u_star), 0)
+            }
+            AllocationConfig::Weighted => {
+                self.refresh();
+                let u_star = self.pinv_eff * (tau - self.tau_stuck);
+                (u_star, clip(&u_star), 0)
+            }
+            AllocationConfig::Constrained { .. } => {
+                self.refresh();
+                let v = tau - self.tau_stuck;
+                let u_star = self.pinv_eff * v;
+                let (u, it) = self.wls.solve(&v, lo, hi, &self.eff);
+                (u_star, u, it)
+            }
+        };
+        if !self.is_paper() && self.excitation.iter().any(|e| *e > 0.0) {
+            u = clip(&(u + self.probe()));
+            self.step += 1;
+        }
+        let delivered = if self.is_paper() {
+            self.thrusters.b * u
+        } else {
+            self.b_eff * u + self.tau_stuck
+        };
+        let unattainable = tau - delivered;
+        let degraded = (0..N).any(|i| unattainable[i].abs() > 1e-6 * self.capacity[i]);
+        AllocationOutput {
+            u,
+            u_star,
+            unattainable,
+            degraded,
+            iterations,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuation::thrusters::{odin_b, ThrusterLimits};
+
+    fn odin(cfg: AllocationConfig) -> Allocation<6, 8> {
+        let arr =
+            ThrusterArray::new(odin_b(), ThrusterLimits::symmetric(200.0, 100.0).unwrap()).unwrap();
+        Allocation::new(cfg, arr).unwrap()
+    }
+
+    #[test]
+    fn every_allocator_delivers_an_attainable_wrench_exactly() {
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        for cfg in [
+            AllocationConfig::Paper,
+            AllocationConfig::PseudoInverse,
+            AllocationConfig::Weighted,
+            AllocationConfig::constrained(),
+        ] {
+            let name = cfg.name();
+            let mut a = odin(cfg);
+            let out = a.allocate(&tau, &lo, &hi);
+            let got = a.thrusters.b * out.u;
+            assert!(
+                (got - tau).norm() < 1e-6 * tau.norm(),
+                "{name}: {got} vs {tau}"
+            );
+            assert!(!out.degraded, "{name}");
+        }
+    }
+
+    #[test]
+    fn lost_thruster_is_not_used_and_the_wrench_still_delivered() {
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        for cfg in [AllocationConfig::Weighted, AllocationConfig::constrained()] {
+            let name = cfg.name();
+            let mut a = odin(cfg);
+            a.estimate.effectiveness[2] = 0.0;
+            let out = a.allocate(&tau, &lo, &hi);
+            assert!(out.u[2].abs() < 1e-6, "{name}: {}", out.u[2]);
+            let mut b = a.thrusters.b;
+            b.column_mut(2).fill(0.0);
+            assert!((b * out.u - tau).norm() < 1e-5 * tau.norm(), "{name}");
+        }
+    }
+
+    #[test]
+    fn stuck_thrust_is_a_known_wrench() {
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        let mut a = odin(AllocationConfig::constrained());
+        a.estimate.stuck[5] = true;
+        a.estimate.stuck_thrust[5] = 50.0;
+        let out = a.allocate(&tau, &lo, &hi);
+        let mut u = out.u;
+        u[5] = 50.0;
+        assert!((a.thrusters.b * u - tau).norm() < 1e-5 * tau.norm());
+    }
+
+    #[test]
+    fn unattainable_demand_is_flagged_and_limits_hold() {
+        let tau = SVector::<f64, 6>::from_column_slice(&[2000.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        let mut a = odin(AllocationConfig::constrained());
+        let out = a.allocate(&tau, &lo, &hi);
+        assert!(out.degraded);
+        assert!(out
+            .u
+            .iter()
+            .all(|u| (-200.0 - 1e-9..=200.0 + 1e-9).contains(u)));
+        // the best surge ODIN can do: four horizontal thrusters at ±200 N, 4·200·sin45°
+        let got = a.thrusters.b * out.u;
+        assert!(
+            (got[0] - 800.0 * std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-3,
+            "{got}"
+        );
+        assert!((out.unattainable[0] - (2000.0 - got[0])).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_settings_are_rejected() {
+        let arr =
+            ThrusterArray::new(odin_b(), ThrusterLimits::symmetric(200.0, 100.0).unwrap()).unwrap();
+        let e = Allocation::new(
+            AllocationConfig::Constrained {
+                wrench_weights: vec![1.0; 3],
+                regularization: 1e-9,
+                max_iterations: 10,
+            },
+            arr,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("allocation.wrench_weights"), "{e}");
+    }
+}

@@ -1,0 +1,3 @@
+//! The vehicle's surroundings: the Gauss–Markov ocean current of Eq. 25 ([`current`]).
+
+pub mod current;

@@ -1,0 +1,435 @@
+//! Fault estimation: per thruster, the effectiveness 1 − k̂ᵢ ∈ [0, 1] and whether it is stuck
+//! (with its stuck thrust), for the allocator ([`crate::allocation`]).
+//!
+//! - `none`: the paper; every thruster is believed healthy.
+//! - `oracle`: the true K(t) and stuck thrusts of the simulation. **An upper bound for studies,
+//!   not an estimator**: no real vehicle knows its faults exactly.
+//! - `thruster_feedback`: from each thruster's measured delivered thrust (e.g. RPM-derived),
+//!   delayed and noisy as the [`ThrustSensor`] models it; per thruster a recursive least-squares
+//!   fit y = aᵢ ū + cᵢ of the measurement on the expected thrust ū (delayed alike): aᵢ is the
+//!   effectiveness, cᵢ the thrust of a thruster that no longer follows its command.
+//! - `motion`: from the vehicle's motion alone ([`motion`]): the wrench the nominal model
+//!   needs to explain the measured accelerations is regressed on the expected thrust of each
+//!   thruster's column, τ̂ = Σᵢ θᵢ bᵢ ūᵢ + d, by recursive least squares with exponential
+//!   forgetting, a slowly adapted bias d for what the model misses (current, drag errors), and
+//!   isolation relative to the fleet (êᵢ = θᵢ / θ_ref, θ_ref the upper median), which removes a
+//!   uniform model-scale error.
+//!
+//! "Expected thrust" ū is the allocator's command passed through the healthy thrusters'
+//! amplitude and rate limits: what the thrusters would deliver without a fault.
+
+pub mod motion;
+
+use crate::actuation::faults::FaultSet;
+use crate::actuation::thrusters::ThrusterArray;
+use crate::error::{check_non_negative, check_positive, Result};
+use crate::plant::PlantState;
+use crate::seeds;
+use crate::vehicle::Vehicle;
+pub use motion::MotionEstimator;
+use nalgebra::SVector;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+/// Effectiveness below which a thruster counts as lost for stuck detection.
+pub const LOST: f64 = 0.2;
+/// A lost thruster whose estimated thrust exceeds this fraction of its limit is stuck.
+pub const STUCK_FRACTION: f64 = 0.1;
+
+fn default_noise() -> f64 {
+    1.0
+}
+fn default_delay() -> f64 {
+    0.05
+}
+fn default_feedback_window() -> f64 {
+    0.2
+}
+fn default_motion_window() -> f64 {
+    1.0
+}
+fn default_bias_window() -> f64 {
+    2.0
+}
+fn default_excitation() -> f64 {
+    0.0
+}
+
+/// Which fault estimator feeds the allocator, and its settings.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FaultEstimationConfig {
+    /// The paper: no estimation.
+    #[default]
+    None,
+    /// ORACLE: the true faults (an upper bound, not an estimator).
+    Oracle,
+    /// From the thrusters' measured delivered thrust.
+    ThrusterFeedback {
+        /// Standard deviation of the thrust measurement noise (N).
+        #[serde(default = "default_noise")]
+        noise_std: f64,
+        /// Measurement delay (s), rounded to whole control intervals.
+        #[serde(default = "default_delay")]
+        delay: f64,
+        /// Forgetting time constant of the fit (s).
+        #[serde(default = "default_feedback_window")]
+        window: f64,
+    },
+    /// From the vehicle's motion alone.
+    Motion {
+        /// Forgetting time constant of the effectiveness fit (s).
+        #[serde(default = "default_motion_window")]
+        window: f64,
+        /// Time constant of the bias d (s); estimates are held at healthy for the first
+        /// 1.5 × this while the bias settles.
+        #[serde(default = "default_bias_window")]
+        bias_window: f64,
+        /// Amplitude of the null-space probing signal, as a fraction of each thruster's limit
+        /// (0, the default: none; see `docs/ftc.md` for what it did in our tests).
+        #[serde(default = "default_excitation")]
+        excitation: f64,
+    },
+}
+
+impl FaultEstimationConfig {
+    /// The name used in scenarios and logs.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FaultEstimationConfig::None => "none",
+            FaultEstimationConfig::Oracle => "oracle",
+            FaultEstimationConfig::ThrusterFeedback { .. } => "thruster_feedback",
+            FaultEstimationConfig::Motion { .. } => "motion",
+        }
+    }
+
+    /// Amplitude of the probing signal the allocator should add (fraction of the limits).
+    pub fn excitation(&self) -> f64 {
+        match self {
+            FaultEstimationConfig::Motion { excitation, .. } => *excitation,
+            _ => 0.0,
+        }
+    }
+
+    /// The motion-based estimator with its default settings.
+    pub fn motion() -> Self {
+        FaultEstimationConfig::Motion {
+            window: default_motion_window(),
+            bias_window: default_bias_window(),
+            excitation: default_excitation(),
+        }
+    }
+
+    /// Validate (times > 0, noise ≥ 0) against the control interval `dt`.
+    pub fn validate(&self, dt: f64) -> Result<()> {
+        match *self {
+            FaultEstimationConfig::None | FaultEstimationConfig::Oracle => Ok(()),
+            FaultEstimationConfig::ThrusterFeedback {
+                noise_std,
+                delay,
+                window,
+            } => {
+                check_non_negative("fault_estimation.noise_std", noise_std)?;
+                check_non_negative("fault_estimation.delay", delay)?;
+                if delay / dt > 10_000.0 {
+                    return Err(crate::AuvError::invalid(
+                        "fault_estimation.delay",
+                        delay,
+                        "at most 10000 control intervals",
+                    ));
+                }
+                check_positive("fault_estimation.window", window)
+            }
+            FaultEstimationConfig::Motion {
+                window,
+                bias_window,
+                excitation,
+            } => {
+                check_positive("fault_estimation.window", window)?;
+                check_positive("fault_estimation.bias_window", bias_window)?;
+                if !(0.0..=0.5).contains(&excitation) {
+                    return Err(crate::AuvError::invalid(
+                        "fault_estimation.excitation",
+                        excitation,
+                        "a fraction of the thrust limit in [0, 0.5]",
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// What is believed of each thruster.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaultEstimate<const M: usize> {
+    /// 1 − k̂ᵢ ∈ [0, 1].
+    pub effectiveness: SVector<f64, M>,
+    /// The thruster delivers `stuck_thrust` whatever it is commanded.
+    pub stuck: [bool; M],
+    /// Estimated thrust of a stuck thruster (N); 0 otherwise.
+    pub stuck_thrust: SVector<f64, M>,
+}
+
+impl<const M: usize> FaultEstimate<M> {
+    /// Every thruster healthy.
+    pub fn healthy() -> Self {
+        FaultEstimate {
+            effectiveness: SVector::repeat(1.0),
+            stuck: [false; M],
+            stuck_thrust: SVector::zeros(),
+        }
+    }
+
+    /// k̂ = 1 − effectiveness (1 for a stuck thruster: it does not follow its command).
+    pub fn k_hat(&self) -> SVector<f64, M> {
+        SVector::from_fn(|i, _| {
+            if self.stuck[i] {
+                1.0
+            } else {
+                1.0 - self.effectiveness[i]
+            }
+        })
+    }
+}
+
+/// The thrust sensor of `thruster_feedback`: the delivered thrust (1 − kᵢ) uᵢ delayed by a
+/// whole number of control intervals, plus Gaussian noise. Part of the simulated plant.
+#[derive(Clone, Debug)]
+pub struct ThrustSensor<const M: usize> {
+    line: Vec<SVector<f64, M>>,
+    head: usize,
+    noise_std: f64,
+    rng: ChaCha8Rng,
+}
+
+impl<const M: usize> ThrustSensor<M> {
+    /// A delay line of `delay_steps` intervals (allocated once).
+    pub fn new(delay_steps: usize, noise_std: f64, rng: ChaCha8Rng) -> Self {
+        ThrustSensor {
+            line: vec![SVector::zeros(); delay_steps + 1],
+            head: 0,
+            noise_std,
+            rng,
+        }
+    }
+
+    /// Push the thrust delivered now; returns the measurement (delayed, noisy).
+    pub fn measure(&mut self, delivered: &SVector<f64, M>) -> SVector<f64, M> {
+        let n = self.line.len();
+        self.line[self.head] = *delivered;
+        self.head = (self.head + 1) % n;
+        let old = self.line[self.head % n];
+        let mut y = if n == 1 { *delivered } else { old };
+        if self.noise_std > 0.0 {
+            for i in 0..M {
+                let z: f64 = StandardNormal.sample(&mut self.rng);
+                y[i] += self.noise_std * z;
+            }
+        }
+        y
+    }
+}
+
+/// Per-thruster least squares with exponential forgetting of the measured thrust y on the
+/// expected thrust ū (the estimator of `thruster_feedback`): the effectiveness
+/// a = (S_yū + ρ) / (S_ūū + ρ), S the forgetting sums (time constant `window`) and ρ a small
+/// prior weight towards a = 1 that keeps an idle thruster healthy; the offset c = y − a ū
+/// (a clamped to [0, 1]) filtered alike is the thrust of a thruster that no longer follows its
+/// command.
+#[derive(Clone, Debug)]
+pub struct FeedbackEstimator<const M: usize> {
+    /// Expected thrust, delayed like the measurement.
+    line: Vec<SVector<f64, M>>,
+    head: usize,
+    s_yu: SVector<f64, M>,
+    s_uu: SVector<f64, M>,
+    c: SVector<f64, M>,
+    lambda: f64,
+    u_ref: SVector<f64, M>,
+    pub estimate: FaultEstimate<M>,
+}
+
+/// Prior weight of the feedback fit, in (fraction of the limit)² × samples.
+const FEEDBACK_PRIOR: f64 = 2e-3;
+
+impl<const M: usize> FeedbackEstimator<M> {
+    pub fn new(delay_steps: usize, window: f64, dt: f64, u_ref: SVector<f64, M>) -> Self {
+        FeedbackEstimator {
+            line: vec![SVector::zeros(); delay_steps + 1],
+            head: 0,
+            s_yu: SVector::zeros(),
+            s_uu: SVector::zeros(),
+            c: SVector::zeros(),
+            lambda: (-dt / window).exp(),
+            u_ref,
+            estimate: FaultEstimate::healthy(),
+        }
+    }
+
+    /// One interval: `expected` thrust now, `measured` the sensor's output now.
+    pub fn update(&mut self, expected: &SVector<f64, M>, measured: &SVector<f64, M>) {
+        let n = self.line.len();
+        self.line[self.head] = *expected;
+        self.head = (self.head + 1) % n;
+        let ubar = self.line[self.head % n];
+        let l = self.lambda;
+        for i in 0..M {
+            let (x, y) = (ubar[i] / self.u_ref[i], measured[i] / self.u_ref[i]);
+            self.s_yu[i] = l * self.s_yu[i] + x * y;
+            self.s_uu[i] = l * self.s_uu[i] + x * x;
+            let a = (self.s_yu[i] + FEEDBACK_PRIOR) / (self.s_uu[i] + FEEDBACK_PRIOR);
+            let eff = a.clamp(0.0, 1.0);
+            self.c[i] = l * self.c[i] + (1.0 - l) * (measured[i] - eff * ubar[i]);
+            let stuck = eff < LOST && self.c[i].abs() > STUCK_FRACTION * self.u_ref[i];
+            self.estimate.effectiveness[i] = eff;
+            self.estimate.stuck[i] = stuck;
+            self.estimate.stuck_thrust[i] = if stuck { self.c[i] } else { 0.0 };
+        }
+    }
+}
+
+/// The estimator of a closed loop (one per simulation).
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one per simulation, never in a collection
+pub enum FaultEstimator<const N: usize, const M: usize, V: Vehicle<N>> {
+    /// The paper: nothing is estimated.
+    None,
+    /// ORACLE: the simulation's true faults.
+    Oracle(FaultEstimate<M>),
+    /// Thrust sensor (plant side) and its fit.
+    Feedback {
+        sensor: ThrustSensor<M>,
+        fit: FeedbackEstimator<M>,
+    },
+    /// From the motion alone.
+    Motion(MotionEstimator<N, M, V>),
+}
+
+impl<const N: usize, const M: usize, V: Vehicle<N>> FaultEstimator<N, M, V> {
+    /// Build for the controller's `nominal` model and the thruster array; `seed` drives the
+    /// thrust sensor's noise.
+    pub fn new(
+        cfg: &FaultEstimationConfig,
+        nominal: &V,
+        thrusters: &ThrusterArray<N, M>,
+        capacity: SVector<f64, N>,
+        dt: f64,
+        seed: u64,
+    ) -> Result<Self> {
+        cfg.validate(dt)?;
+        let lim = &thrusters.limits;
+        let u_ref = SVector::<f64, M>::from_fn(|j, _| lim.u_min[j].abs().max(lim.u_max[j]));
+        Ok(match *cfg {
+            FaultEstimationConfig::None => FaultEstimator::None,
+            FaultEstimationConfig::Oracle => FaultEstimator::Oracle(FaultEstimate::healthy()),
+            FaultEstimationConfig::ThrusterFeedback {
+                noise_std,
+                delay,
+                window,
+            } => {
+                let d = (delay / dt).round() as usize;
+                FaultEstimator::Feedback {
+                    sensor: ThrustSensor::new(d, noise_std, seeds::rng(seed, seeds::THRUST_SENSOR)),
+                    fit: FeedbackEstimator::new(d, window, dt, u_ref),
+                }
+            }
+            FaultEstimationConfig::Motion {
+                window,
+                bias_window,
+                ..
+            } => FaultEstimator::Motion(MotionEstimator::new(
+                nominal.clone(),
+                thrusters.b,
+                capacity,
+                u_ref,
+                window,
+                bias_window,
+                dt,
+            )),
+        })
+    }
+
+    /// After the plant moved from `x0` to `x1` (time `t1`) under the expected thrust `ubar`
+    /// while the thrusters delivered `delivered` = (I − K) u_applied: the estimate for the
+    /// next allocation (None for `none`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        t1: f64,
+        x0: &PlantState<N>,
+        x1: &PlantState<N>,
+        ubar: &SVector<f64, M>,
+        delivered: &SVector<f64, M>,
+        faults: &FaultSet<M>,
+        dt: f64,
+    ) -> Option<&FaultEstimate<M>> {
+        match self {
+            FaultEstimator::None => None,
+            FaultEstimator::Oracle(e) => {
+                let k = faults.k(t1);
+                for i in 0..M {
+                    let s = faults.profiles[i].stuck(t1);
+                    e.stuck[i] = s.is_some();
+                    e.stuck_thrust[i] = s.unwrap_or(0.0);
+                    e.effectiveness[i] = if e.stuck[i] { 0.0 } else { 1.0 - k[i] };
+                }
+                Some(e)
+            }
+            FaultEstimator::Feedback { sensor, fit } => {
+                let y = sensor.measure(delivered);
+                fit.update(ubar, &y);
+                Some(&fit.estimate)
+            }
+            FaultEstimator::Motion(m) => {
+                m.update(t1, x0, x1, ubar, dt);
+                Some(&m.estimate)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn sensor_delays_by_whole_intervals() {
+        let mut s = ThrustSensor::<1>::new(3, 0.0, ChaCha8Rng::seed_from_u64(0));
+        let ys: Vec<f64> = (1..=6)
+            .map(|k| s.measure(&SVector::<f64, 1>::new(k as f64))[0])
+            .collect();
+        assert_eq!(ys, vec![0.0, 0.0, 0.0, 1.0, 2.0, 3.0]);
+        let mut s0 = ThrustSensor::<1>::new(0, 0.0, ChaCha8Rng::seed_from_u64(0));
+        assert_eq!(s0.measure(&SVector::<f64, 1>::new(5.0))[0], 5.0);
+    }
+
+    #[test]
+    fn feedback_fit_finds_loss_and_stuck() {
+        let dt = 0.01;
+        let u_ref = SVector::<f64, 2>::repeat(200.0);
+        let mut est = FeedbackEstimator::<2>::new(5, 0.5, dt, u_ref);
+        let mut sensor = ThrustSensor::<2>::new(5, 1.0, ChaCha8Rng::seed_from_u64(3));
+        for k in 0..1000 {
+            let t = k as f64 * dt;
+            let u = SVector::<f64, 2>::new(80.0 * (0.7 * t).sin(), 60.0 * (1.1 * t).cos());
+            // thruster 0 at 40 % effectiveness, thruster 1 stuck at 50 N
+            let delivered = SVector::<f64, 2>::new(0.4 * u[0], 50.0);
+            let y = sensor.measure(&delivered);
+            est.update(&u, &y);
+        }
+        let e = est.estimate;
+        assert!(
+            (e.effectiveness[0] - 0.4).abs() < 0.05,
+            "{}",
+            e.effectiveness[0]
+        );
+        assert!(!e.stuck[0]);
+        assert!(
+            e.stuck[1] && (e.stuck_thrust[1] - 50.0).abs() < 3.0,
+            "{e:?}"
+        );
+    }
+}

@@ -1,0 +1,351 @@
+//! The reference model of Eq. 9: a second-order filter per DOF,
+//! η̈_R = ω_n² (η_d − η_R) − 2 ξ ω_n η̇_R, with η_R(0) = η_d(0), η̇_R(0) = 0; and its
+//! saturated, lag-free form ([`ReferenceKind::Saturated`]) after Fossen (2021), Handbook of
+//! Marine Craft Hydrodynamics and Motion Control, 2nd ed., §12.1 (velocity-saturated reference
+//! models), with feedforward of the desired velocity and acceleration.
+
+use super::{wrap_error, GuidanceConfig, ReferenceKind};
+use crate::vehicle::Vehicle;
+use nalgebra::SVector;
+
+/// η_d and its first two time derivatives (zeros where not needed).
+#[derive(Clone, Copy, Debug)]
+pub struct Desired<const N: usize> {
+    pub eta: SVector<f64, N>,
+    pub eta_dot: SVector<f64, N>,
+    pub eta_ddot: SVector<f64, N>,
+}
+
+impl<const N: usize> Default for Desired<N> {
+    fn default() -> Self {
+        Desired {
+            eta: SVector::zeros(),
+            eta_dot: SVector::zeros(),
+            eta_ddot: SVector::zeros(),
+        }
+    }
+}
+
+/// Share of a DOF's thrust capacity the nominal drag may take at the derived v_max.
+pub const VELOCITY_SHARE: f64 = 0.1;
+/// Share of a DOF's thrust capacity the derived a_max may take (over the nominal M_ii).
+pub const ACCELERATION_SHARE: f64 = 0.025;
+
+/// Limits of the saturated reference derived from the vehicle and the path: v_max,i is the
+/// larger of the speed at which the nominal model's drag in DOF i takes [`VELOCITY_SHARE`] of the
+/// DOF's thrust capacity and 1.25 × the path's own top speed + 0.05; a_max,i the larger of
+/// [`ACCELERATION_SHARE`] of the capacity over the nominal M_ii and 2 × the path's top
+/// acceleration + 0.02. Small shares on purpose: the thrusters' rate limits, the current and a
+/// nominal model that may be half the true one must still leave the law room to follow
+/// (`docs/guidance.md` has the study that set them). `path_v`, `path_a`: the path's top
+/// |η̇_d|, |η̈_d| per DOF.
+pub fn derived_limits<const N: usize, V: Vehicle<N>>(
+    nominal: &V,
+    capacity: &SVector<f64, N>,
+    path_v: &SVector<f64, N>,
+    path_a: &SVector<f64, N>,
+) -> (SVector<f64, N>, SVector<f64, N>) {
+    let zero = SVector::<f64, N>::zeros();
+    let g0 = nominal.forces(&zero, &zero, &zero);
+    let m = nominal.mass();
+    let mut v_max = SVector::<f64, N>::zeros();
+    let mut a_max = SVector::<f64, N>::zeros();
+    for i in 0..N {
+        let f = VELOCITY_SHARE * capacity[i];
+        let drag = |v: f64| {
+            let mut nu = zero;
+            nu[i] = v;
+            (nominal.forces(&zero, &nu, &nu) - g0)[i]
+        };
+        // bisection on the monotone drag curve, in (0, 20] m/s or rad/s
+        let (mut lo, mut hi) = (0.0, 20.0);
+        if drag(hi) <= f {
+            lo = hi;
+        } else {
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if drag(mid) < f {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+        }
+        v_max[i] = lo.max(1.25 * path_v[i] + 0.05);
+        a_max[i] = (ACCELERATION_SHARE * capacity[i] / m[(i, i)]).max(2.0 * path_a[i] + 0.02);
+    }
+    (v_max, a_max)
+}
+
+/// The path's top speed and acceleration per DOF (|η̇_d|, |η̈_d| over the horizon).
+#[derive(Clone, Copy, Debug)]
+pub struct PathEnvelope<const N: usize> {
+    pub v: SVector<f64, N>,
+    pub a: SVector<f64, N>,
+}
+
+impl<const N: usize> PathEnvelope<N> {
+    /// Sample `traj` over [0, t_final] (at most 20 000 points, at least every 0.05 s where the
+    /// horizon allows).
+    pub fn of(traj: &super::trajectory::Trajectory, t_final: f64) -> Self {
+        let n = ((t_final / 0.05).ceil() as usize).clamp(1, 20_000);
+        let mut env = PathEnvelope {
+            v: SVector::zeros(),
+            a: SVector::zeros(),
+        };
+        for k in 0..=n {
+            let t = t_final * k as f64 / n as f64;
+            let p: SVector<f64, N> = traj.eval(t);
+            let (v, a) = traj.derivs::<N>(t, &p);
+            for i in 0..N {
+                env.v[i] = env.v[i].max(v[i].abs());
+                env.a[i] = env.a[i].max(a[i].abs());
+            }
+        }
+        env
+    }
+}
+
+/// State (η_R, η̇_R) and parameters (ω_n in rad/s, ξ) of Eq. 9, and the form and limits of
+/// the saturated model.
+#[derive(Clone, Debug)]
+pub struct ReferenceModel<const N: usize> {
+    pub omega_n: f64,
+    pub xi: f64,
+    pub eta_r: SVector<f64, N>,
+    pub eta_r_dot: SVector<f64, N>,
+    pub kind: ReferenceKind,
+    /// Velocity and acceleration limits (saturated form).
+    pub v_max: SVector<f64, N>,
+    pub a_max: SVector<f64, N>,
+    /// Angle errors η_d − η_R as smallest signed angles.
+    pub wrap_angles: bool,
+}
+
+impl<const N: usize> ReferenceModel<N> {
+    /// Start at rest on `eta_d0`.
+    pub fn new(omega_n: f64, xi: f64, eta_d0: SVector<f64, N>) -> Self {
+        ReferenceModel {
+            omega_n,
+            xi,
+            eta_r: eta_d0,
+            eta_r_dot: SVector::zeros(),
+            kind: ReferenceKind::Paper,
+            v_max: SVector::repeat(f64::INFINITY),
+            a_max: SVector::repeat(f64::INFINITY),
+            wrap_angles: false,
+        }
+    }
+
+    /// Take the form, limits and angle wrapping of `g`; derived limits come from the
+    /// controller's `nominal` model and the thrust `capacity` per DOF.
+    pub fn configure<V: Vehicle<N>>(
+        &mut self,
+        g: &GuidanceConfig,
+        nominal: &V,
+        capacity: &SVector<f64, N>,
+        path: &PathEnvelope<N>,
+    ) {
+        self.kind = g.reference;
+        self.wrap_angles = g.wrap_angles;
+        if g.reference == ReferenceKind::Saturated {
+            let (v, a) = derived_limits(nominal, capacity, &path.v, &path.a);
+            self.v_max = if g.v_max.is_empty() {
+                v
+            } else {
+                SVector::from_column_slice(&g.v_max)
+            };
+            self.a_max = if g.a_max.is_empty() {
+                a
+            } else {
+                SVector::from_column_slice(&g.a_max)
+            };
+        }
+    }
+
+    /// The same model restarted at (η_R, η̇_R) = (`eta_r`, `eta_r_dot`), keeping its form.
+    pub fn restart(&mut self, eta_r: SVector<f64, N>, eta_r_dot: SVector<f64, N>) {
+        self.eta_r = eta_r;
+        self.eta_r_dot = eta_r_dot;
+    }
+
+    /// η̈_R for the desired motion `d` (η'_d with its derivatives): Eq. 9 for the paper's
+    /// form (`d.eta` only), the saturated lag-free law otherwise.
+    #[inline]
+    pub fn accel_for(&self, d: &Desired<N>) -> SVector<f64, N> {
+        match self.kind {
+            ReferenceKind::Paper => self.accel(&d.eta),
+            ReferenceKind::Saturated => self.accel_sat(&self.eta_r, &self.eta_r_dot, d),
+        }
+    }
+
+    /// Advance by `dt` with `d` held (RK4).
+    #[inline]
+    pub fn step_for(&mut self, d: &Desired<N>, dt: f64) {
+        match self.kind {
+            ReferenceKind::Paper => self.step(&d.eta, dt),
+            ReferenceKind::Saturated => {
+                let (x, v) = (self.eta_r, self.eta_r_dot);
+                let k1v = self.accel_sat(&x, &v, d);
+                let (x2, v2) = (x + v * (dt / 2.0), v + k1v * (dt / 2.0));
+                let k2v = self.accel_sat(&x2, &v2, d);
+                let (x3, v3) = (x + v2 * (dt / 2.0), v + k2v * (dt / 2.0));
+                let k3v = self.accel_sat(&x3, &v3, d);
+                let (x4, v4) = (x + v3 * dt, v + k3v * dt);
+                let k4v = self.accel_sat(&x4, &v4, d);
+                self.eta_r = x + (v + v2 * 2.0 + v3 * 2.0 + v4) * (dt / 6.0);
+                self.eta_r_dot = v + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
+            }
+        }
+    }
+
+    /// The error η_d − η_R as the reference sees it (wrapped angles if asked).
+    #[inline]
+    pub fn error(&self, eta_d: &SVector<f64, N>, x: &SVector<f64, N>) -> SVector<f64, N> {
+        wrap_error(eta_d - x, self.wrap_angles)
+    }
+
+    #[inline]
+    fn accel_sat(
+        &self,
+        x: &SVector<f64, N>,
+        v: &SVector<f64, N>,
+        d: &Desired<N>,
+    ) -> SVector<f64, N> {
+        let e = self.error(&d.eta, x);
+        let (wn, xi) = (self.omega_n, self.xi);
+        SVector::from_fn(|i, _| {
+            let vs = (d.eta_dot[i] + wn / (2.0 * xi) * e[i]).clamp(-self.v_max[i], self.v_max[i]);
+            (d.eta_ddot[i] + 2.0 * xi * wn * (vs - v[i])).clamp(-self.a_max[i], self.a_max[i])
+        })
+    }
+
+    /// η̈_R for the input `eta_d` (Eq. 9).
+    #[inline]
+    pub fn accel(&self, eta_d: &SVector<f64, N>) -> SVector<f64, N> {
+        self.accel_at(&self.eta_r, &self.eta_r_dot, eta_d)
+    }
+
+    #[inline]
+    fn accel_at(
+        &self,
+        x: &SVector<f64, N>,
+        v: &SVector<f64, N>,
+        eta_d: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        (eta_d - x) * (self.omega_n * self.omega_n) - v * (2.0 * self.xi * self.omega_n)
+    }
+
+    /// Advance by `dt` with `eta_d` held (one classic RK4 step of the linear system).
+    #[inline]
+    pub fn step(&mut self, eta_d: &SVector<f64, N>, dt: f64) {
+        let (x, v) = (self.eta_r, self.eta_r_dot);
+        let k1x = v;
+        let k1v = self.accel_at(&x, &v, eta_d);
+        let (x2, v2) = (x + k1x * (dt / 2.0), v + k1v * (dt / 2.0));
+        let k2x = v2;
+        let k2v = self.accel_at(&x2, &v2, eta_d);
+        let (x3, v3) = (x + k2x * (dt / 2.0), v + k2v * (dt / 2.0));
+        let k3x = v3;
+        let k3v = self.accel_at(&x3, &v3, eta_d);
+        let (x4, v4) = (x + k3x * dt, v + k3v * dt);
+        let k4x = v4;
+        let k4v = self.accel_at(&x4, &v4, eta_d);
+        self.eta_r = x + (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (dt / 6.0);
+        self.eta_r_dot = v + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::guidance::ssa;
+    use nalgebra::Vector1;
+
+    fn saturated(v: f64, a: f64) -> ReferenceModel<1> {
+        let mut r = ReferenceModel::new(3.0, 0.7, Vector1::new(0.0));
+        r.kind = ReferenceKind::Saturated;
+        r.v_max = Vector1::new(v);
+        r.a_max = Vector1::new(a);
+        r
+    }
+
+    #[test]
+    fn saturated_reference_tracks_a_ramp_without_lag() {
+        // η_d = 0.5 t: the paper's form lags by 2ξ/ω_n · 0.5 m/s; the lag-free form does not
+        let mut paper = ReferenceModel::new(3.0, 0.7, Vector1::new(0.0));
+        let mut sat = saturated(10.0, 10.0);
+        let dt = 0.01;
+        for k in 0..3000 {
+            let t = k as f64 * dt;
+            let d = Desired {
+                eta: Vector1::new(0.5 * t),
+                eta_dot: Vector1::new(0.5),
+                eta_ddot: Vector1::new(0.0),
+            };
+            paper.step_for(&d, dt);
+            sat.step_for(&d, dt);
+        }
+        let want = 0.5 * 30.0;
+        // (both see η_d held over each interval: half an interval of extra lag, 0.0025 m)
+        let lag_paper = want - paper.eta_r[0];
+        let lag_sat = want - sat.eta_r[0];
+        assert!(
+            (lag_paper - 2.0 * 0.7 / 3.0 * 0.5).abs() < 5e-3,
+            "{lag_paper}"
+        );
+        assert!(lag_sat.abs() < 5e-3, "{lag_sat}");
+    }
+
+    #[test]
+    fn saturated_reference_respects_its_limits_far_away() {
+        let mut r = saturated(0.8, 0.3);
+        let d = Desired {
+            eta: Vector1::new(100.0),
+            ..Default::default()
+        };
+        let (mut vmax, mut amax) = (0.0f64, 0.0f64);
+        let dt = 0.01;
+        for _ in 0..20000 {
+            let a = r.accel_for(&d);
+            amax = amax.max(a[0].abs());
+            r.step_for(&d, dt);
+            vmax = vmax.max(r.eta_r_dot[0].abs());
+        }
+        assert!(vmax <= 0.8 + 1e-9 && amax <= 0.3 + 1e-12, "{vmax} {amax}");
+        assert!((r.eta_r[0] - 100.0).abs() < 1e-3, "{}", r.eta_r[0]);
+    }
+
+    #[test]
+    fn wrapped_heading_error_takes_the_short_way() {
+        let mut r = saturated(1.0, 1.0);
+        r.wrap_angles = true;
+        r.restart(Vector1::new(350f64.to_radians()), Vector1::new(0.0));
+        let d = Desired::default(); // heading 0
+        for _ in 0..2000 {
+            r.step_for(&d, 0.01);
+        }
+        // reached 360° (= 0°), not back down through 180°
+        assert!(
+            (ssa(r.eta_r[0])).abs() < 1e-3 && r.eta_r[0] > 6.0,
+            "{}",
+            r.eta_r[0]
+        );
+    }
+
+    #[test]
+    fn step_response_matches_closed_form() {
+        // ξ = 0.7, ω_n = 3: unit step, compare with the analytic underdamped response
+        let (wn, xi) = (3.0, 0.7);
+        let mut r = ReferenceModel::new(wn, xi, Vector1::new(0.0));
+        let dt = 0.01;
+        let wd = wn * (1.0f64 - xi * xi).sqrt();
+        for k in 1..=300 {
+            r.step(&Vector1::new(1.0), dt);
+            let t = k as f64 * dt;
+            let exact =
+                1.0 - (-xi * wn * t).exp() * ((wd * t).cos() + xi * wn / wd * (wd * t).sin());
+            assert!((r.eta_r[0] - exact).abs() < 1e-8, "t={t}");
+        }
+    }
+}

@@ -1,0 +1,86 @@
+"""The single-fault sweep of docs/ftc.md: every thruster x fault kind, random onset and model
+factor, the paper's current, for each estimation x allocation configuration.
+
+    python docs/ftc_sweep.py [runs_per_cell] [seed]
+
+Success = finished, and z1 = eta - eta_R and e = eta - eta_d both inside the region at every step
+from onset + 15 s (the recovery window) to the end. Prints a markdown table.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+import auvftc
+from auvftc import ConstantLoss, Stuck, TotalFailure
+
+CONFIGS = {
+    "paper + none (the paper)": {"allocation": "paper", "fault_estimation": "none",
+                                 "guidance": "paper"},
+    "constrained + none": {"allocation": "constrained", "fault_estimation": "none"},
+    "constrained + motion": {"allocation": "constrained", "fault_estimation": "motion"},
+    "constrained + thruster_feedback": {"allocation": "constrained",
+                                        "fault_estimation": "thruster_feedback"},
+    "constrained + ORACLE (true faults, upper bound)": {"allocation": "constrained",
+                                                       "fault_estimation": "oracle"},
+}
+
+
+def faults(rng: np.random.Generator, onset: float):
+    lim = 200.0
+    return {
+        "total": TotalFailure(onset=onset),
+        "stuck 0": Stuck(onset=onset, value=0.0),
+        "stuck +25%": Stuck(onset=onset, value=0.25 * lim),
+        "stuck -25%": Stuck(onset=onset, value=-0.25 * lim),
+        "loss 0.5-0.95": ConstantLoss(onset=onset, k_loss=float(rng.uniform(0.5, 0.95))),
+    }
+
+
+def sweep(runs_per_cell: int = 4, seed: int = 1):
+    base = auvftc.paper_scenario("ellipse-case1").robust()
+    out = {}
+    for cname, cfg in CONFIGS.items():
+        rng = np.random.default_rng(seed)
+        cell = {}
+        for th in range(8):
+            for _ in range(runs_per_cell):
+                onset = float(rng.uniform(10, 90))
+                unc = float(rng.uniform(0.5, 1.0))
+                s_run = int(rng.integers(0, 2**31))
+                for kind, prof in faults(rng, onset).items():
+                    sc = base.replace(uncertainty=unc, seed=s_run, **cfg).with_fault(th, prof)
+                    r = auvftc.simulate(sc, log=False)
+                    sm = r.summary
+                    ok = r.finished and sm["z1_recovered"] and sm["e_recovered"]
+                    div = r.status == "diverged"
+                    key = ("1-4" if th < 4 else "5-8", kind)
+                    c = cell.setdefault(key, [0, 0, 0, 0.0])
+                    c[0] += ok
+                    c[1] += div
+                    c[2] += 1
+                    c[3] = max(c[3], sm["max_abs_u_cmd"])
+        out[cname] = cell
+    return out
+
+
+if __name__ == "__main__":
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 4
+    seed = int(sys.argv[2]) if len(sys.argv) > 2 else 1
+    res = sweep(n, seed)
+    kinds = ["total", "stuck 0", "stuck +25%", "stuck -25%", "loss 0.5-0.95"]
+    print("| configuration | thrusters | " + " | ".join(kinds) + " | all |")
+    print("|---|---|" + "---|" * (len(kinds) + 1))
+    for cname, cell in res.items():
+        for grp in ("1-4", "5-8"):
+            row, tot = [], [0, 0, 0]
+            for k in kinds:
+                ok, div, m, _ = cell[(grp, k)]
+                tot = [tot[0] + ok, tot[1] + div, tot[2] + m]
+                row.append(f"{100 * ok / m:.0f} % / {100 * div / m:.0f} %")
+            row.append(f"{100 * tot[0] / tot[2]:.1f} % / {100 * tot[1] / tot[2]:.1f} %")
+            print(f"| {cname} | {grp} | " + " | ".join(row) + " |")
+    umax = max(c[3] for cell in res.values() for c in cell.values())
+    print(f"\nruns per cell: {n * 4} ({n} per thruster); max |u_cmd| over all runs: {umax:.3g} N")

@@ -1,0 +1,128 @@
+"""The beyond-the-paper pipeline from the user's side: allocation, fault estimation, guidance,
+the new metrics and statuses. The paper's form is checked bit for bit in
+test_paper_bit_identical.py."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import auvftc
+from auvftc import Allocation, FaultEstimation, Guidance, Stuck, TotalFailure
+
+
+@pytest.fixture(scope="module")
+def case1():
+    return auvftc.paper_scenario("ellipse-case1")
+
+
+def test_paper_scenarios_keep_the_paper_form(case1):
+    assert case1.allocation == Allocation.paper()
+    assert case1.fault_estimation == FaultEstimation.none()
+    assert case1.guidance == Guidance.paper()
+    rb = case1.robust()
+    assert rb.allocation.kind == "constrained"
+    assert rb.fault_estimation.kind == "motion"
+    assert rb.guidance.reference == "saturated" and rb.guidance.tube
+    assert rb.paper_form() == case1
+
+
+def test_names_tables_and_toml_round_trip(case1, tmp_path):
+    sc = case1.replace(allocation="weighted", fault_estimation="oracle", guidance="robust")
+    assert sc.allocation == Allocation(kind="weighted")
+    assert sc.fault_estimation == FaultEstimation.oracle()
+    assert sc.guidance == Guidance.robust()
+    back = auvftc.Scenario.from_dict(sc.to_dict())
+    assert back == sc
+    p = tmp_path / "s.toml"
+    p.write_text(sc.to_toml())
+    assert auvftc.Scenario.from_toml(p) == sc
+    fb = case1.replace(fault_estimation=FaultEstimation(kind="thruster_feedback", delay=0.1))
+    assert auvftc.Scenario.from_dict(fb.to_dict()) == fb
+    fb.validate()
+
+
+@pytest.mark.parametrize("change, name", [
+    (dict(allocation="qp"), "allocation.kind"),
+    (dict(fault_estimation="psychic"), "fault_estimation.kind"),
+    (dict(guidance="fast"), "guidance"),
+    (dict(fault_estimation=FaultEstimation(kind="motion", excitation=0.9)),
+     "fault_estimation.excitation"),
+    (dict(fault_estimation=dict(kind="motion", delay=0.1)), "fault_estimation.delay"),
+    (dict(allocation=Allocation(wrench_weights=[1.0, 2.0])), "allocation.wrench_weights"),
+    (dict(guidance=Guidance(v_max=[1.0, -1.0, 1.0, 1.0, 1.0, 1.0])), "guidance.v_max[1]"),
+])
+def test_bad_pipeline_settings_name_the_field(case1, change, name):
+    with pytest.raises((auvftc.ParameterError, auvftc.ScenarioError), match=name.replace(
+            "[", r"\[").replace("]", r"\]")):
+        case1.replace(**change).validate()
+
+
+def test_new_log_columns_and_e_is_eta_minus_eta_d(case1):
+    r = auvftc.simulate(case1.replace(t_final=5.0))
+    n = len(r.t)
+    for name, width in (("e", 6), ("tau_demand", 6), ("unattainable", 6), ("k_hat", 8),
+                        ("stuck_hat", 8)):
+        assert r[name].shape == (n, width), name
+    assert r.degraded.shape == (n,)
+    np.testing.assert_allclose(r.e, r.eta - r.eta_d, atol=1e-12)
+    sm = r.summary
+    assert math.isnan(sm["fault_onset"])
+    assert sm["recovery_from"] == case1.t_transient
+
+
+def test_oracle_constrained_survives_a_horizontal_thruster_loss(case1):
+    """The paper's form loses the path (e > 20 m) after thruster 3 fails; with the true faults
+    known (ORACLE, an upper bound) the constrained allocator keeps z1 and e in the region."""
+    sc = case1.with_fault(2, TotalFailure(onset=30.0))
+    paper = auvftc.simulate(sc, log=False).summary
+    assert not paper["e_recovered"] and paper["max_abs_e_after"][0] > 5.0
+    ftc = auvftc.simulate(sc.robust().replace(fault_estimation="oracle"), log=False).summary
+    assert ftc["z1_recovered"] and ftc["e_recovered"], ftc
+    assert ftc["fault_onset"] == 30.0 and ftc["recovery_from"] == 45.0
+
+
+def test_thruster_feedback_isolates_a_failure_and_a_stuck_thruster(case1):
+    for th, fault, stuck in ((2, TotalFailure(onset=30.0), 0.0), (5, Stuck(onset=30.0, value=50.0),
+                                                                   50.0)):
+        sc = case1.robust().replace(fault_estimation="thruster_feedback").with_fault(th, fault)
+        r = auvftc.simulate(sc)
+        k = np.searchsorted(r.t, 30.0)
+        # isolated within 1 s (once isolated it is no longer commanded, the fit's prior pulls it
+        # back towards healthy and it is re-tried: see docs/ftc.md); no false alarm before
+        assert r.k_hat[k:k + 100, th].max() > 0.8
+        assert r.k_hat[:k].max() < 0.3
+        assert abs(r.stuck_hat[-1, th] - stuck) < 5.0
+        assert r.summary["z1_recovered"] and r.summary["e_recovered"]
+
+
+def test_constrained_allocation_respects_the_thrusters_window(case1):
+    r = auvftc.simulate(case1.robust().replace(fault_estimation="oracle", t_final=30.0))
+    u = r.u
+    assert np.all(np.abs(u) <= 200.0 + 1e-9)
+    du = np.diff(np.vstack([np.zeros(8), u]), axis=0)
+    assert np.all(np.abs(du) <= 100.0 * case1.dt + 1e-9)
+    assert r.summary["u_limit_violations"] == 0
+
+
+def test_blow_up_is_told_apart_from_physical_divergence(case1):
+    far = case1.replace(eta0=(1.4, 0.4, -0.4, math.pi / 18, math.pi / 18, math.pi / 9))
+    r = auvftc.simulate(far, log=False)
+    assert r.status == "diverged" and r.status_info["kind"] == "numerical"
+    assert r.status_info["t"] < 0.05
+    lit = auvftc.paper_scenario("ellipse-case2-small")
+    lit = lit.replace(controller=lit.controller.replace(fault_compensation="literal"))
+    assert auvftc.simulate(lit, log=False).status_info["kind"] in ("numerical", "physical")
+
+
+def test_robust_guidance_starts_far_from_the_heading(case1):
+    """eight-case2 from yaw 1.2 rad blows up on its first step in the paper's form; the robust
+    guidance (reference from the measured state, wrapped angles, tube) reaches the region."""
+    sc = auvftc.paper_scenario("eight-case2").replace(
+        eta0=(0.4, 0.4, -0.4, math.pi / 18, math.pi / 18, 1.2))
+    assert auvftc.simulate(sc, log=False).status_info["kind"] == "numerical"
+    r = auvftc.simulate(sc.robust().replace(fault_estimation="oracle"), log=False).summary
+    assert r["in_region_after"] and r["e_in_region_after"]
+    assert r["max_abs_u_cmd"] < 1e6
