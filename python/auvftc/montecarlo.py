@@ -26,6 +26,10 @@ threads, in any number of shards, locally or on a Dask cluster (``client=``). Th
 executed by the Rust core (rayon), detached from the GIL; only per-run summaries are kept
 (memory flat in the number of runs), full logs only for ``log_indices``.
 
+The per-run metrics are every field of the single-run summary (``simulate(...).summary``), as
+the core describes them (``METRICS``): a metric added to the core's ``Summary`` appears in the
+arrays, ``metric_columns()``, ``summary()`` and the CSV/Parquet/npz tables with no edit here.
+
 Also the ``auvftc montecarlo`` command (``add_arguments`` / ``run``).
 """
 
@@ -53,23 +57,17 @@ from .scenario import Scenario, scenario_from
 #: Names of the run statuses, indexed by the ``status_code`` array.
 STATUS_NAMES: tuple[str, ...] = tuple(_core.MONTE_CARLO_STATUS_NAMES)
 
-#: Per-run scalar metrics (besides max |z1| per DOF), with their units.
-METRICS: dict[str, str] = {
-    "in_region_fraction": "fraction of steps after t_transient with z1 in the region",
-    "time_to_enter": "s, after which z1 stays in the region (NaN: ends outside)",
-    "energy_abs32": "N^1.5 s, integral of sum |u_applied|^1.5",
-    "energy_sq": "N^2 s, integral of sum u_applied^2",
-    "max_abs_u_cmd": "N, max |u*| (the law's output)",
-    "max_abs_u_applied": "N, max |u_applied|",
-    "u_limit_violations": "steps where the thrusters' saturation had to act",
-    "constraint_active_steps": "steps where the constraint handling acted",
-    "steps": "control steps simulated",
-}
+#: Names of the divergence kinds, indexed by the ``diverged_kind_code`` array.
+DIVERGED_KIND_NAMES: tuple[str, ...] = tuple(_core.MONTE_CARLO_DIVERGED_KIND_NAMES)
 
-_ARRAY_KEYS = ("index", "status", "steps", "max_abs_z1_after", "in_region_fraction",
-               "in_region_after", "time_to_enter", "energy_abs32", "energy_sq",
-               "max_abs_u_cmd", "max_abs_u_applied", "u_limit_violations",
-               "constraint_active_steps", "diverged_t", "samples")
+#: The per-run metrics, name -> kind, in the order of the core's ``Summary`` (every field of
+#: ``simulate(...).summary`` but the status), read from the core: "scalar" (float, NaN when
+#: undefined), "count" (int), "bool", "per_dof" (float, one column per DOF). Units: see
+#: :class:`MonteCarloResult`.
+METRICS: dict[str, str] = dict(_core.SUMMARY_METRICS)
+
+#: The per-run arrays of ``_core.monte_carlo`` besides the metrics.
+_RUN_KEYS = ("index", "status", "diverged_t", "diverged_kind", "samples")
 
 ScenarioLike = Union[Scenario, str, Path, dict[str, Any]]
 
@@ -224,17 +222,40 @@ class MonteCarloResult(ArrayAccess):
     """The runs of a study, one row per run, in index order.
 
     Arrays (``result["energy_sq"]`` or ``result.energy_sq``): index, status_code (int8 into
-    ``STATUS_NAMES``), steps, max_abs_z1_after (n_runs, n_dof; m or rad), in_region_fraction,
-    in_region_after (bool), time_to_enter (s), energy_abs32 (N^1.5 s), energy_sq (N^2 s),
-    max_abs_u_cmd (N), max_abs_u_applied (N), u_limit_violations, constraint_active_steps,
-    diverged_t (s), samples (n_runs, n_dispersions: the values drawn, see ``paths``).
-    ``status`` is the array of status names, ``messages`` maps the index of each run that did
-    not finish to why, ``logs`` the indices asked for to (summary, log arrays).
+    ``STATUS_NAMES``), diverged_t (s, NaN unless diverged), diverged_kind_code (int8 into
+    ``DIVERGED_KIND_NAMES``: none, numerical, physical), samples (n_runs, n_dispersions: the
+    values drawn, see ``paths``), and one array per metric of ``metric_kinds`` (every field of
+    the single-run summary, bit-identical to ``simulate`` of the same run; NaN, counts 0,
+    bools False for runs that did not run; per-DOF metrics (n_runs, n_dof)). Those of the
+    current core, with their units (z1 = eta - eta_R, e = eta - eta_d; m for positions, rad for
+    angles):
+
+    - steps: control steps simulated;
+    - max_abs_z1_after, max_abs_e_after (per DOF; m, rad): max |z1_i|, |e_i| after t_transient;
+      region (per DOF; m, rad): the region they are measured against;
+    - in_region_fraction, e_in_region_fraction: fraction of the steps after t_transient with
+      z1 (e) in the region; in_region_after, e_in_region_after (bool): finished and in the
+      region at every such step; time_to_enter, e_time_to_enter (s): after which z1 (e)
+      stays in the region (NaN: ends outside);
+    - energy_abs32 (N^1.5 s): integral of sum |u_applied|^1.5; energy_sq (N^2 s): of sum
+      u_applied^2; max_abs_u_cmd, max_abs_u, max_abs_u_applied (N): max |u*| (the law's
+      output), |u| (after constraint handling), |u_applied|;
+    - u_limit_violations, constraint_active_steps, degraded_steps: steps where the thrusters'
+      own saturation had to act, the constraint handling acted, the allocator could not
+      deliver the demanded wrench; max_unattainable: max |unattainable_i| / capacity_i;
+    - fault_onset (s, NaN: healthy), recovery_from (s): the first fault onset and the start
+      of the recovery window; z1_recovered, e_recovered (bool): finished and z1 (e) in the
+      region at every step from recovery_from.
+
+    ``status`` and ``diverged_kind`` are the arrays of names, ``messages`` maps the index of
+    each run that did not finish to why, ``logs`` the indices asked for to (summary, log
+    arrays).
     """
 
     def __init__(self, scenario: Scenario, dispersions: list[dict[str, Any]], seed: int,
                  arrays: dict[str, np.ndarray], messages: dict[int, str],
-                 logs: dict[int, Any] | None = None, elapsed: float = float("nan")):
+                 logs: dict[int, Any] | None = None, elapsed: float = float("nan"),
+                 metric_kinds: dict[str, str] | None = None):
         self.scenario = scenario
         self.dispersions = dispersions
         self.seed = int(seed)
@@ -242,36 +263,36 @@ class MonteCarloResult(ArrayAccess):
         self.messages = {int(k): str(v) for k, v in messages.items()}
         self.logs = dict(logs or {})
         self.elapsed = float(elapsed)
+        #: The metrics of the arrays, name -> kind (see ``METRICS``), in table order.
+        self.metric_kinds: dict[str, str] = (
+            {str(k): str(v) for k, v in metric_kinds.items()} if metric_kinds is not None
+            else {k: v for k, v in METRICS.items() if k in arrays})
 
     # --- construction --------------------------------------------------------------------
     @classmethod
     def _from_core(cls, scenario: Scenario, dispersions: list[dict[str, Any]], seed: int,
                    parts: list[dict[str, Any]], elapsed: float) -> MonteCarloResult:
-        """Concatenate chunk outputs of ``_core.monte_carlo`` (in index order)."""
-        n_dof = scenario.n_dof
-        nd = len(dispersions)
-        arrays: dict[str, np.ndarray] = {}
-        for k in _ARRAY_KEYS:
-            if parts:
-                arrays[k] = np.concatenate([p[k] for p in parts])
-            elif k == "max_abs_z1_after":
-                arrays[k] = np.zeros((0, n_dof))
-            elif k == "samples":
-                arrays[k] = np.zeros((0, nd))
-            else:
-                arrays[k] = np.zeros(0)
+        """Concatenate chunk outputs of ``_core.monte_carlo`` (in index order; at least one,
+        possibly of 0 runs). The metrics are those the core describes (``metrics``)."""
+        if not parts:
+            raise ValueError("_from_core needs at least one part (a 0-run one will do)")
+        kinds = {str(k): str(v) for k, v in parts[0]["metrics"]}
+        arrays = {k: np.concatenate([p[k] for p in parts]) for k in (*_RUN_KEYS, *kinds)}
         arrays["status_code"] = arrays.pop("status").astype(np.int8)
+        arrays["diverged_kind_code"] = arrays.pop("diverged_kind").astype(np.int8)
         messages: dict[int, str] = {}
         logs: dict[int, Any] = {}
         for p in parts:
             messages.update(p["messages"])
             logs.update(p.get("logs", {}))
-        return cls(scenario, dispersions, seed, arrays, messages, logs, elapsed)
+        return cls(scenario, dispersions, seed, arrays, messages, logs, elapsed, kinds)
 
     # --- access --------------------------------------------------------------------------
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "status":
             return self.status
+        if name == "diverged_kind":
+            return self.diverged_kind
         return self.arrays[name]
 
     def __len__(self) -> int:
@@ -304,6 +325,12 @@ class MonteCarloResult(ArrayAccess):
         return np.asarray(STATUS_NAMES, dtype=object)[self.arrays["status_code"]]
 
     @property
+    def diverged_kind(self) -> np.ndarray:
+        """What diverged in each run: "numerical" (the law or the model blew up), "physical"
+        (the vehicle left its physical range) or "none"."""
+        return np.asarray(DIVERGED_KIND_NAMES, dtype=object)[self.arrays["diverged_kind_code"]]
+
+    @property
     def counts(self) -> dict[str, int]:
         """Number of runs of each status."""
         code = self.arrays["status_code"]
@@ -318,43 +345,83 @@ class MonteCarloResult(ArrayAccess):
         """Runs that ran to their end or diverged (not invalid, interrupted or errored)."""
         return self._mask("finished", "diverged")
 
-    @property
-    def success_rate(self) -> float:
-        """Fraction of the valid runs (finished or diverged) that finished in the region at
-        every step after t_transient (``in_region_after``); NaN without valid runs."""
+    def _rate(self, hit: np.ndarray) -> float:
+        """Fraction of the valid runs where `hit` holds; NaN without valid runs."""
         v = self.valid
         n = int(np.count_nonzero(v))
-        return float(np.count_nonzero(self.arrays["in_region_after"][v]) / n) if n else math.nan
+        return float(np.count_nonzero(np.asarray(hit, dtype=bool) & v) / n) if n else math.nan
+
+    @property
+    def success_rate(self) -> float:
+        """Fraction of the valid runs (finished or diverged) that finished with z1 in the
+        region at every step after t_transient (``in_region_after``); NaN without valid runs."""
+        return self._rate(self.arrays["in_region_after"])
+
+    @property
+    def e_success_rate(self) -> float:
+        """Fraction of the valid runs that finished with e = eta - eta_d in the region at every
+        step after t_transient (``e_in_region_after``); NaN without valid runs."""
+        return self._rate(self.arrays["e_in_region_after"])
+
+    @property
+    def recovered_rate(self) -> float:
+        """Fraction of the valid runs that recovered: finished with both z1 and e in the region
+        at every step from ``recovery_from`` (``z1_recovered`` and ``e_recovered``); NaN
+        without valid runs."""
+        return self._rate(self.arrays["z1_recovered"] & self.arrays["e_recovered"])
 
     @property
     def divergence_rate(self) -> float:
-        """Fraction of the valid runs that diverged; NaN without valid runs."""
-        v = self.valid
-        n = int(np.count_nonzero(v))
-        return float(np.count_nonzero(self._mask("diverged")) / n) if n else math.nan
+        """Fraction of the valid runs that diverged (numerically or physically); NaN without
+        valid runs."""
+        return self._rate(self._mask("diverged"))
+
+    @property
+    def numerical_blowup_rate(self) -> float:
+        """Fraction of the valid runs that diverged numerically (a number of the law or the
+        model overflowed or became NaN); NaN without valid runs."""
+        return self._rate(self.arrays["diverged_kind_code"]
+                          == DIVERGED_KIND_NAMES.index("numerical"))
+
+    @property
+    def physical_divergence_rate(self) -> float:
+        """Fraction of the valid runs that diverged physically (speed, position or pitch left
+        its range); NaN without valid runs."""
+        return self._rate(self.arrays["diverged_kind_code"]
+                          == DIVERGED_KIND_NAMES.index("physical"))
+
+    def rates(self) -> dict[str, float]:
+        """Every rate above, by name."""
+        return {k: getattr(self, k) for k in (
+            "success_rate", "e_success_rate", "recovered_rate", "divergence_rate",
+            "numerical_blowup_rate", "physical_divergence_rate")}
 
     # --- statistics ----------------------------------------------------------------------
     def metric_columns(self) -> dict[str, np.ndarray]:
-        """Per-run metrics as 1-D columns (max |z1| split per DOF: ``max_abs_z1_after_x``...)."""
+        """Every per-run metric (``metric_kinds``) as 1-D columns, in the summary's order;
+        per-DOF ones split per DOF (``max_abs_z1_after_x``, ..., ``max_abs_z1_after_yaw``)."""
         out: dict[str, np.ndarray] = {}
-        for k in METRICS:
-            out[k] = self.arrays[k]
-        z = self.arrays["max_abs_z1_after"]
-        for j, name in enumerate(self.dof_names[: z.shape[1]]):
-            out[f"max_abs_z1_after_{name}"] = z[:, j]
+        for k, kind in self.metric_kinds.items():
+            a = self.arrays[k]
+            if kind == "per_dof":
+                for j, name in enumerate(self.dof_names[: a.shape[1]]):
+                    out[f"{k}_{name}"] = a[:, j]
+            else:
+                out[k] = a
         return out
 
     def summary(self) -> dict[str, Any]:
-        """Statistics of the study: counts per status, success and divergence rates, and for
-        every metric over the finished runs (NaN values ignored): n, mean, std, min, p05,
-        median, p95, max. Plain Python values (JSON-ready)."""
+        """Statistics of the study: counts per status, the rates (``rates()``: success,
+        e-success, recovered, divergence, numerical blow-up, physical divergence), and for
+        every metric column over the finished runs (NaN values ignored; bools as 0/1, so
+        their mean is a fraction): n, mean, std, min, p05, median, p95, max. Plain Python
+        values (JSON-ready)."""
         fin = self._mask("finished")
         stats = {name: describe(np.asarray(col, dtype=float)[fin])
                  for name, col in self.metric_columns().items()}
         return {
             "scenario": self.scenario.name, "n_runs": self.n_runs, "seed": self.seed,
-            "dispersions": self.dispersions, "counts": self.counts,
-            "success_rate": self.success_rate, "divergence_rate": self.divergence_rate,
+            "dispersions": self.dispersions, "counts": self.counts, **self.rates(),
             "metrics": stats, "elapsed_s": self.elapsed,
         }
 
@@ -363,8 +430,8 @@ class MonteCarloResult(ArrayAccess):
         """Every per-run column in table order (what ``to_dataframe`` and ``save`` write)."""
         cols: dict[str, np.ndarray] = {"index": self.arrays["index"], "status": self.status}
         cols.update(self.metric_columns())
-        cols["in_region_after"] = self.arrays["in_region_after"]
         cols["diverged_t"] = self.arrays["diverged_t"]
+        cols["diverged_kind"] = self.diverged_kind
         names = self.paths
         for j, p in enumerate(names):
             key = p if names.count(p) == 1 else f"{p}#{j}"
@@ -403,7 +470,8 @@ class MonteCarloResult(ArrayAccess):
         elif ext == ".npz":
             meta = json.dumps({"scenario": self.scenario.to_dict(), "seed": self.seed,
                                "dispersions": self.dispersions, "messages": self.messages,
-                               "elapsed": self.elapsed}, allow_nan=True)
+                               "elapsed": self.elapsed, "metric_kinds": self.metric_kinds},
+                              allow_nan=True)
 
             def write(f: Any) -> None:
                 np.savez_compressed(f, __meta__=np.array(meta), **self.arrays)
@@ -423,7 +491,7 @@ class MonteCarloResult(ArrayAccess):
             arrays = {k: z[k] for k in z.files if k != "__meta__"}
         return cls(Scenario.from_dict(meta["scenario"]), meta["dispersions"], meta["seed"],
                    arrays, {int(k): v for k, v in meta["messages"].items()},
-                   elapsed=meta.get("elapsed", math.nan))
+                   elapsed=meta.get("elapsed", math.nan), metric_kinds=meta.get("metric_kinds"))
 
     def plot(self, out: str | Path) -> Path:
         """Histograms (top) and empirical CDFs (bottom) of the key metrics over the finished
@@ -664,8 +732,9 @@ def monte_carlo(scenario: ScenarioLike, dispersions: Iterable[Dispersion] | None
     sj, dj = sc.to_json(), json.dumps(disp, allow_nan=False)
     n = int(n_runs)
     li = [int(i) for i in log_indices] if log_indices else None
-    # validate (base scenario, paths, distributions) before spending time or a cluster
-    _core.monte_carlo(sj, dj, 0, int(seed), threads=1)
+    # validate (base scenario, paths, distributions) before spending time or a cluster; the
+    # 0-run result is the table of a 0-run study
+    empty = _core.monte_carlo(sj, dj, 0, int(seed), threads=1)
     bar: Any | None
     if progress is True:
         bar = ProgressBar(n)
@@ -682,7 +751,8 @@ def monte_carlo(scenario: ScenarioLike, dispersions: Iterable[Dispersion] | None
     finally:
         if isinstance(bar, ProgressBar):
             bar.close()
-    res = MonteCarloResult._from_core(sc, disp, int(seed), parts, time.perf_counter() - t0)
+    res = MonteCarloResult._from_core(sc, disp, int(seed), parts or [empty],
+                                      time.perf_counter() - t0)
     return res.to_dataframe() if as_dataframe else res
 
 
@@ -735,8 +805,12 @@ def _print_summary(res: MonteCarloResult, out: IO[str]) -> None:
     out.write(f"{s['scenario']}: {s['n_runs']} runs, seed {s['seed']}, {res.elapsed:.2f} s "
               f"({rate:.1f} runs/s)\n")
     out.write("  " + ", ".join(f"{k} {v}" for k, v in c.items()) + "\n")
-    out.write(f"  success rate (in region after t_transient): {s['success_rate']:.4f}\n")
-    out.write(f"  divergence rate: {s['divergence_rate']:.4f}\n")
+    out.write(f"  success rate (z1 in region after t_transient): {s['success_rate']:.4f}\n")
+    out.write(f"  e success rate (e in region after t_transient): {s['e_success_rate']:.4f}\n")
+    out.write(f"  recovered rate (z1 and e in region from recovery_from): "
+              f"{s['recovered_rate']:.4f}\n")
+    out.write(f"  divergence rate: {s['divergence_rate']:.4f} (numerical blow-up "
+              f"{s['numerical_blowup_rate']:.4f}, physical {s['physical_divergence_rate']:.4f})\n")
     out.write(f"  {'metric (finished runs)':34s} {'mean':>11s} {'p05':>11s} {'median':>11s} "
               f"{'p95':>11s} {'max':>11s}\n")
     for name, st in s["metrics"].items():
@@ -770,6 +844,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 __all__ = [
+    "DIVERGED_KIND_NAMES",
     "METRICS",
     "PRESETS",
     "STATUS_NAMES",

@@ -14,8 +14,9 @@
 //! (thruster layout, faults, saturation) → [`vehicle`] and [`plant`] (Fossen's model, RK4 in
 //! [`integrator`]), with [`environment`] (current) acting on the plant and [`estimation`]
 //! (fault estimation) reading the loop's signals and feeding allocation. [`sim`] is the only
-//! place that knows the order; [`montecarlo`] runs many simulations; [`config`] turns scenario
-//! data into typed simulations. The ground floor, maths with no model in it: [`kinematics`],
+//! place that knows the order; [`montecarlo`] runs many simulations, its tables built from
+//! [`metrics`] (the summary's metrics, described once); [`config`] turns scenario data into
+//! typed simulations. The ground floor, maths with no model in it: [`kinematics`],
 //! [`lyapunov`], [`integrator`], [`error`].
 
 pub mod actuation;
@@ -29,6 +30,7 @@ pub mod guidance;
 pub mod integrator;
 pub mod kinematics;
 pub mod lyapunov;
+pub mod metrics;
 pub mod montecarlo;
 pub mod plant;
 pub mod seeds;

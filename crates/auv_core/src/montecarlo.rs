@@ -23,7 +23,8 @@
 
 use crate::config::{self, ScenarioConfig};
 use crate::error::{AuvError, Result};
-use crate::sim::{Log, Status, Summary};
+use crate::metrics::{MetricKind, MetricValue};
+use crate::sim::{DivergenceKind, Log, Status, Summary};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution as _, StandardNormal};
@@ -386,37 +387,72 @@ impl RunStatus {
     }
 }
 
-/// The summary of one run: fixed size (no heap), the unit of Monte Carlo output. Metrics are
-/// those of [`Summary`]; NaN (and 0 steps) for runs that did not run.
+/// f64 slots a metric of `kind` takes in a [`RunRecord`]: [`MAX_DOF`] for a per-DOF vector,
+/// else 1.
+pub const fn metric_slots(kind: MetricKind) -> usize {
+    match kind {
+        MetricKind::PerDof => MAX_DOF,
+        MetricKind::Scalar | MetricKind::Count | MetricKind::Flag => 1,
+    }
+}
+
+/// Number of metrics of a record: those of [`Summary::METRICS`].
+pub const N_METRICS: usize = Summary::METRICS.len();
+
+/// The slot layout, computed once (at compile time) from the summary's description: the
+/// offset of each metric in [`RunRecord::metrics`], and the number of slots.
+const LAYOUT: ([usize; N_METRICS], usize) = {
+    let mut off = [0; N_METRICS];
+    let mut at = 0;
+    let mut j = 0;
+    while j < N_METRICS {
+        off[j] = at;
+        at += metric_slots(Summary::METRICS[j].1);
+        j += 1;
+    }
+    (off, at)
+};
+
+/// Offset of each metric of [`Summary::METRICS`] in [`RunRecord::metrics`]: back to back in
+/// the summary's order.
+pub const METRIC_OFFSETS: [usize; N_METRICS] = LAYOUT.0;
+
+/// f64 slots of the metrics of a record.
+pub const METRIC_SLOTS: usize = LAYOUT.1;
+
+/// The metrics of a run that did not run: NaN, except counts 0 and flags false.
+const EMPTY_METRICS: [f64; METRIC_SLOTS] = {
+    let mut m = [f64::NAN; METRIC_SLOTS];
+    let mut j = 0;
+    while j < N_METRICS {
+        if matches!(Summary::METRICS[j].1, MetricKind::Count | MetricKind::Flag) {
+            m[METRIC_OFFSETS[j]] = 0.0;
+        }
+        j += 1;
+    }
+    m
+};
+
+/// Names of the divergence kinds, indexed by [`RunRecord::diverged_kind_code`].
+pub const DIVERGED_KIND_NAMES: [&str; 3] = ["none", "numerical", "physical"];
+
+/// The summary of one run: fixed size (no heap), the unit of Monte Carlo output. It carries
+/// every metric of [`Summary`], whatever they are, in f64 slots laid out by
+/// [`METRIC_OFFSETS`]; NaN (counts 0, flags false) for runs that did not run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunRecord {
     /// Run index within the whole study.
     pub index: u64,
     pub status: RunStatus,
-    /// Control steps simulated.
-    pub steps: u64,
-    /// max |z1_i| over t ≥ t_transient (m, rad), first `n_dof` entries used, NaN after.
-    pub max_abs_z1_after: [f64; MAX_DOF],
-    /// Fraction of steps after t_transient with z1 in the region.
-    pub in_region_fraction: f64,
-    /// Finished and in the region at every step after t_transient.
-    pub in_region_after: bool,
-    /// Time (s) after which z1 stays in the region to the end (NaN if it ends outside).
-    pub time_to_enter: f64,
-    /// ∫ Σ |u_applied|^{3/2} dt (N^{3/2} s).
-    pub energy_abs32: f64,
-    /// ∫ Σ u_applied² dt (N² s).
-    pub energy_sq: f64,
-    /// max |u*| (N).
-    pub max_abs_u_cmd: f64,
-    /// max |u_applied| (N).
-    pub max_abs_u_applied: f64,
-    /// Steps where the thrusters' own saturation had to act.
-    pub u_limit_violations: u64,
-    /// Steps where the controller's constraint handling acted.
-    pub constraint_active_steps: u64,
     /// Time (s) of divergence (NaN unless diverged).
     pub diverged_t: f64,
+    /// What diverged (None unless diverged).
+    pub diverged_kind: Option<DivergenceKind>,
+    /// The metrics of [`Summary::METRICS`], metric `j` at `METRIC_OFFSETS[j]`: a scalar as
+    /// is, a count as a float (exact below 2^53), a flag as 0 or 1, a per-DOF vector in
+    /// [`MAX_DOF`] slots (the first `n_dof` used, NaN after). Read them with
+    /// [`RunRecord::value`] or [`RunRecord::get`].
+    pub metrics: [f64; METRIC_SLOTS],
 }
 
 impl RunRecord {
@@ -424,48 +460,79 @@ impl RunRecord {
         RunRecord {
             index,
             status,
-            steps: 0,
-            max_abs_z1_after: [f64::NAN; MAX_DOF],
-            in_region_fraction: f64::NAN,
-            in_region_after: false,
-            time_to_enter: f64::NAN,
-            energy_abs32: f64::NAN,
-            energy_sq: f64::NAN,
-            max_abs_u_cmd: f64::NAN,
-            max_abs_u_applied: f64::NAN,
-            u_limit_violations: 0,
-            constraint_active_steps: 0,
             diverged_t: f64::NAN,
+            diverged_kind: None,
+            metrics: EMPTY_METRICS,
         }
     }
 
     fn from_summary(index: u64, s: &Summary) -> (Self, Option<String>) {
-        let (status, diverged_t, msg) = match &s.status {
-            Status::Finished => (RunStatus::Finished, f64::NAN, None),
-            Status::Diverged { t, .. } => (RunStatus::Diverged, *t, Some(s.status.message())),
-            Status::Interrupted { .. } => (RunStatus::Interrupted, f64::NAN, None),
+        let (status, diverged_t, diverged_kind, msg) = match &s.status {
+            Status::Finished => (RunStatus::Finished, f64::NAN, None, None),
+            Status::Diverged { t, kind, .. } => (
+                RunStatus::Diverged,
+                *t,
+                Some(*kind),
+                Some(s.status.message()),
+            ),
+            Status::Interrupted { .. } => (RunStatus::Interrupted, f64::NAN, None, None),
         };
-        let mut z = [f64::NAN; MAX_DOF];
-        for (d, v) in z.iter_mut().zip(&s.max_abs_z1_after) {
-            *d = *v;
+        let mut metrics = [f64::NAN; METRIC_SLOTS];
+        for ((_, v), &off) in s.metrics().zip(&METRIC_OFFSETS) {
+            match v {
+                MetricValue::Scalar(x) => metrics[off] = x,
+                MetricValue::Count(c) => metrics[off] = c as f64,
+                MetricValue::Flag(b) => metrics[off] = f64::from(u8::from(b)),
+                MetricValue::PerDof(a) => {
+                    debug_assert!(a.len() <= MAX_DOF, "{} DOF", a.len());
+                    for (d, x) in metrics[off..off + MAX_DOF].iter_mut().zip(a) {
+                        *d = *x;
+                    }
+                }
+            }
         }
         let r = RunRecord {
             index,
             status,
-            steps: s.steps as u64,
-            max_abs_z1_after: z,
-            in_region_fraction: s.in_region_fraction,
-            in_region_after: s.in_region_after,
-            time_to_enter: s.time_to_enter,
-            energy_abs32: s.energy_abs32,
-            energy_sq: s.energy_sq,
-            max_abs_u_cmd: s.max_abs_u_cmd,
-            max_abs_u_applied: s.max_abs_u_applied,
-            u_limit_violations: s.u_limit_violations as u64,
-            constraint_active_steps: s.constraint_active_steps as u64,
             diverged_t,
+            diverged_kind,
+            metrics,
         };
         (r, msg)
+    }
+
+    /// The slots of metric `j` of [`Summary::METRICS`] (one, or [`MAX_DOF`] for a per-DOF one).
+    pub fn slots(&self, j: usize) -> &[f64] {
+        let off = METRIC_OFFSETS[j];
+        &self.metrics[off..off + metric_slots(Summary::METRICS[j].1)]
+    }
+
+    /// Metric `j` of [`Summary::METRICS`] (a per-DOF vector with its [`MAX_DOF`] slots).
+    pub fn value(&self, j: usize) -> MetricValue<'_> {
+        let x = self.slots(j);
+        match Summary::METRICS[j].1 {
+            MetricKind::Scalar => MetricValue::Scalar(x[0]),
+            MetricKind::Count => MetricValue::Count(x[0] as u64),
+            MetricKind::Flag => MetricValue::Flag(x[0] != 0.0),
+            MetricKind::PerDof => MetricValue::PerDof(x),
+        }
+    }
+
+    /// A metric by name.
+    pub fn get(&self, name: &str) -> Option<MetricValue<'_>> {
+        Summary::METRICS
+            .iter()
+            .position(|m| m.0 == name)
+            .map(|j| self.value(j))
+    }
+
+    /// 0 (none), 1 (numerical) or 2 (physical): an index into [`DIVERGED_KIND_NAMES`].
+    pub fn diverged_kind_code(&self) -> u8 {
+        match self.diverged_kind {
+            None => 0,
+            Some(DivergenceKind::Numerical) => 1,
+            Some(DivergenceKind::Physical) => 2,
+        }
     }
 }
 
@@ -498,7 +565,7 @@ pub struct BatchResult {
     pub messages: Vec<(u64, String)>,
     /// Full logs of the runs asked for: (index, summary, log), in index order.
     pub logs: Vec<(u64, Summary, Log)>,
-    /// DOF of the base scenario (columns of `max_abs_z1_after` that are used).
+    /// DOF of the base scenario (entries of the per-DOF metrics that are used).
     pub n_dof: usize,
     /// Whether the batch was cancelled.
     pub cancelled: bool,
@@ -822,23 +889,21 @@ mod tests {
     fn bits(r: &BatchResult) -> Vec<u64> {
         let mut v = Vec::new();
         for x in &r.records {
-            v.extend([x.index, x.status as u64, x.steps, x.u_limit_violations]);
-            v.extend(x.max_abs_z1_after.iter().map(|f| f.to_bits()));
-            v.extend(
-                [
-                    x.in_region_fraction,
-                    x.time_to_enter,
-                    x.energy_abs32,
-                    x.energy_sq,
-                    x.max_abs_u_cmd,
-                    x.diverged_t,
-                ]
-                .iter()
-                .map(|f| f.to_bits()),
-            );
+            v.extend([x.index, x.status as u64, u64::from(x.diverged_kind_code())]);
+            v.push(x.diverged_t.to_bits());
+            v.extend(x.metrics.iter().map(|f| f.to_bits()));
         }
         v.extend(r.samples.iter().map(|f| f.to_bits()));
         v
+    }
+
+    /// A scalar or count metric of a record.
+    fn num(r: &RunRecord, name: &str) -> f64 {
+        match r.get(name) {
+            Some(MetricValue::Scalar(x)) => x,
+            Some(MetricValue::Count(c)) => c as f64,
+            other => panic!("{name}: {other:?}"),
+        }
     }
 
     fn run(b: &Batch, start: u64, n: usize, threads: usize) -> BatchResult {
@@ -928,7 +993,7 @@ mod tests {
         assert!(r
             .records
             .iter()
-            .all(|x| x.status != RunStatus::Invalid && x.steps > 0));
+            .all(|x| x.status != RunStatus::Invalid && num(x, "steps") > 0.0));
     }
 
     #[test]
@@ -938,12 +1003,18 @@ mod tests {
         assert_eq!(r.samples.len(), 0);
         assert!(r.records.iter().all(|x| x.status == RunStatus::Finished));
         // different current streams give different energies
-        assert_ne!(r.records[0].energy_sq, r.records[1].energy_sq);
+        assert_ne!(
+            num(&r.records[0], "energy_sq"),
+            num(&r.records[1], "energy_sq")
+        );
         // and run i equals a plain simulation of the base scenario with run_seed(5, i)
         let mut c = config::parse_scenario(&scenario(1.0)).unwrap();
         c.seed = run_seed(5, 1);
         let (s, _) = config::run_scenario(&c, false, &|| false).unwrap();
-        assert_eq!(s.energy_sq.to_bits(), r.records[1].energy_sq.to_bits());
+        assert_eq!(
+            s.energy_sq.to_bits(),
+            num(&r.records[1], "energy_sq").to_bits()
+        );
     }
 
     #[test]
@@ -999,7 +1070,7 @@ mod tests {
         assert_eq!(ctl.done.load(Ordering::Relaxed), 4);
         assert_eq!(r.logs.len(), 1);
         assert_eq!(r.logs[0].0, 2);
-        assert_eq!(r.logs[0].2.len as u64, r.records[2].steps);
+        assert_eq!(r.logs[0].2.len as f64, num(&r.records[2], "steps"));
         let ctl = Control::default();
         ctl.cancel.store(true, Ordering::Relaxed);
         let r = b.run(0, 4, &opts, &ctl).unwrap();
@@ -1017,6 +1088,99 @@ mod tests {
             let direct: ScenarioConfig = serde_json::from_value(v.unwrap()).unwrap();
             let (js, _) = b.scenario_json(i).unwrap();
             assert_eq!(config::parse_scenario(&js).unwrap(), direct, "run {i}");
+        }
+    }
+
+    /// The record's value of a metric equals the summary's (per-DOF: padded with NaN).
+    fn same_metric(rec: MetricValue<'_>, sum: MetricValue<'_>) -> bool {
+        match (rec, sum) {
+            (MetricValue::Scalar(a), MetricValue::Scalar(b)) => a.to_bits() == b.to_bits(),
+            (MetricValue::Count(a), MetricValue::Count(b)) => a == b,
+            (MetricValue::Flag(a), MetricValue::Flag(b)) => a == b,
+            (MetricValue::PerDof(a), MetricValue::PerDof(b)) => {
+                a.len() == MAX_DOF
+                    && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+                    && a[b.len()..].iter().all(|x| x.is_nan())
+            }
+            _ => false,
+        }
+    }
+
+    #[test]
+    fn records_carry_every_summary_metric() {
+        let b = Batch::new(&scenario(2.0), &disp(), 8).unwrap();
+        for i in 0..4 {
+            let out = b.run_one(i, true, &|| false);
+            let (s, _) = out.log.unwrap();
+            assert_eq!(s.metrics().count(), N_METRICS);
+            for (j, (name, v)) in s.metrics().enumerate() {
+                assert!(same_metric(out.record.value(j), v), "run {i}: {name}");
+                assert!(same_metric(out.record.get(name).unwrap(), v), "{name}");
+            }
+            assert_eq!(out.record.status, RunStatus::Finished);
+            assert_eq!(out.record.diverged_kind, None);
+        }
+        // the layout: per-DOF metrics take MAX_DOF slots, the rest one, back to back
+        let mut at = 0;
+        for (j, (_, kind)) in Summary::METRICS.iter().enumerate() {
+            assert_eq!(METRIC_OFFSETS[j], at);
+            at += if *kind == MetricKind::PerDof {
+                MAX_DOF
+            } else {
+                1
+            };
+        }
+        assert_eq!(at, METRIC_SLOTS);
+        // a run that did not run: NaN, counts 0, flags false
+        let e = RunRecord::empty(3, RunStatus::Invalid);
+        for j in 0..N_METRICS {
+            match e.value(j) {
+                MetricValue::Scalar(x) => assert!(x.is_nan()),
+                MetricValue::Count(c) => assert_eq!(c, 0),
+                MetricValue::Flag(f) => assert!(!f),
+                MetricValue::PerDof(a) => assert!(a.iter().all(|x| x.is_nan())),
+            }
+        }
+    }
+
+    #[test]
+    fn the_divergence_kind_is_recorded() {
+        let d: Vec<Dispersion> = serde_json::from_value(json!([
+            {"path": "nu0", "dist": {"kind": "choice", "values": [[60.0, 0, 0, 0, 0, 0], [0.0, 0, 0, 0, 0, 0]]}},
+        ]))
+        .unwrap();
+        let b = Batch::new(&scenario(0.5), &d, 1).unwrap();
+        let r = run(&b, 0, 8, 2);
+        let mut seen = [0; 3];
+        for (rec, s) in r.records.iter().zip(&r.samples) {
+            let code = rec.diverged_kind_code();
+            seen[code as usize] += 1;
+            if *s == 0.0 {
+                // the first choice (a table: its index is recorded), 60 m/s
+                assert_eq!(rec.status, RunStatus::Diverged);
+                assert!(rec.diverged_t.is_finite() && code > 0);
+                // the kind is the single run's
+                let (sm, _) = b.run_one(rec.index, true, &|| false).log.unwrap();
+                let Status::Diverged { kind, .. } = sm.status else {
+                    panic!("{:?}", sm.status)
+                };
+                assert_eq!(rec.diverged_kind, Some(kind));
+                assert_eq!(DIVERGED_KIND_NAMES[code as usize], kind.name());
+            } else {
+                assert_eq!((rec.status, code), (RunStatus::Finished, 0));
+                assert_eq!(rec.diverged_kind, None);
+            }
+        }
+        assert!(seen[0] > 0 && seen[1] + seen[2] > 0, "{seen:?}");
+        for k in [DivergenceKind::Numerical, DivergenceKind::Physical] {
+            let rec = RunRecord {
+                diverged_kind: Some(k),
+                ..RunRecord::empty(0, RunStatus::Diverged)
+            };
+            assert_eq!(
+                DIVERGED_KIND_NAMES[rec.diverged_kind_code() as usize],
+                k.name()
+            );
         }
     }
 

@@ -153,6 +153,9 @@ impl Log {
     }
 }
 
+// Every field after `status` is a metric: `summary_metrics!` declares the struct as written and
+// derives `Summary::METRICS` / `Summary::metrics()` from the fields (Monte Carlo tables follow).
+crate::metrics::summary_metrics! {
 /// Summary metrics of one closed-loop run (the unit of Monte Carlo output).
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
@@ -207,6 +210,7 @@ pub struct Summary {
     pub degraded_steps: usize,
     /// max over steps and DOF of |unattainable_i| / capacity_i.
     pub max_unattainable: f64,
+}
 }
 
 /// Everything a closed-loop run needs.

@@ -4,7 +4,9 @@
 //! progress; `monte_carlo_scenario(...)` returns the perturbed scenario of one run.
 
 use crate::{guarded, log_dict, summary_dict, to_py, InternalError};
+use auv_core::metrics::MetricKind;
 use auv_core::montecarlo::{self as mc, Batch, BatchResult, Control, RunOptions, RunStatus};
+use auv_core::sim::Summary;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
@@ -35,11 +37,13 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
 /// Runs `start_index .. start_index + n_runs` of the study seeded `seed` (run i depends on
 /// (seed, i) only). `threads`: worker threads (None: one per core). `progress(done, total)`
 /// is called from this thread about every 100 ms. `log_indices`: runs whose full log is kept
-/// (returned in `logs`). Keys: index, status (int8 codes into `status_names`), steps,
-/// max_abs_z1_after (n_runs, n_dof), in_region_fraction, in_region_after, time_to_enter (s),
-/// energy_abs32 (N^1.5 s), energy_sq (N^2 s), max_abs_u_cmd (N), max_abs_u_applied (N),
-/// u_limit_violations, constraint_active_steps, diverged_t (s), samples (n_runs,
-/// n_dispersions), paths, messages {index: str}, logs {index: (summary, log)}, n_dof.
+/// (returned in `logs`). Keys: index, status (int8 codes into `status_names`), diverged_t (s,
+/// NaN unless diverged), diverged_kind (int8 codes into `diverged_kind_names`: none,
+/// numerical, physical), then every metric of the core's `Summary`, named as in `simulate`'s
+/// summary, from its description (`metrics`: (name, kind) pairs, also `SUMMARY_METRICS`): a
+/// "scalar" as float64, a "count" as int64, a "bool" as bool, a "per_dof" vector as (n_runs,
+/// n_dof) float64; NaN (counts 0, bools false) for runs that did not run. Then samples
+/// (n_runs, n_dispersions), paths, messages {index: str}, logs {index: (summary, log)}, n_dof.
 #[pyfunction]
 #[pyo3(signature = (scenario_json, dispersions_json, n_runs, seed, threads = None,
                     start_index = 0, progress = None, log_indices = None))]
@@ -126,43 +130,33 @@ fn result_dict<'py>(py: Python<'py>, res: BatchResult, b: &Batch) -> PyResult<Bo
     let nd = b.n_dispersions();
     let n_dof = res.n_dof;
     let r = &res.records;
-    let f = |g: fn(&mc::RunRecord) -> f64| PyArray1::from_vec(py, r.iter().map(g).collect());
-    let i = |g: fn(&mc::RunRecord) -> i64| PyArray1::from_vec(py, r.iter().map(g).collect());
     let d = PyDict::new(py);
-    d.set_item("index", i(|x| x.index as i64))?;
+    d.set_item(
+        "index",
+        PyArray1::from_vec(py, r.iter().map(|x| x.index as i64).collect::<Vec<i64>>()),
+    )?;
     d.set_item(
         "status",
         PyArray1::from_vec(py, r.iter().map(|x| x.status as i8).collect::<Vec<i8>>()),
     )?;
     d.set_item("status_names", PyTuple::new(py, RunStatus::NAMES)?)?;
-    d.set_item("steps", i(|x| x.steps as i64))?;
-    let z: Vec<f64> = r
-        .iter()
-        .flat_map(|x| x.max_abs_z1_after[..n_dof].iter().copied())
-        .collect();
     d.set_item(
-        "max_abs_z1_after",
-        PyArray1::from_vec(py, z).reshape([n, n_dof])?,
+        "diverged_t",
+        PyArray1::from_vec(py, r.iter().map(|x| x.diverged_t).collect::<Vec<f64>>()),
     )?;
-    d.set_item("in_region_fraction", f(|x| x.in_region_fraction))?;
     d.set_item(
-        "in_region_after",
+        "diverged_kind",
         PyArray1::from_vec(
             py,
-            r.iter().map(|x| x.in_region_after).collect::<Vec<bool>>(),
+            r.iter()
+                .map(|x| x.diverged_kind_code() as i8)
+                .collect::<Vec<i8>>(),
         ),
     )?;
-    d.set_item("time_to_enter", f(|x| x.time_to_enter))?;
-    d.set_item("energy_abs32", f(|x| x.energy_abs32))?;
-    d.set_item("energy_sq", f(|x| x.energy_sq))?;
-    d.set_item("max_abs_u_cmd", f(|x| x.max_abs_u_cmd))?;
-    d.set_item("max_abs_u_applied", f(|x| x.max_abs_u_applied))?;
-    d.set_item("u_limit_violations", i(|x| x.u_limit_violations as i64))?;
     d.set_item(
-        "constraint_active_steps",
-        i(|x| x.constraint_active_steps as i64),
+        "diverged_kind_names",
+        PyTuple::new(py, mc::DIVERGED_KIND_NAMES)?,
     )?;
-    d.set_item("diverged_t", f(|x| x.diverged_t))?;
     d.set_item(
         "samples",
         PyArray1::from_vec(py, res.samples).reshape([n, nd])?,
@@ -180,7 +174,48 @@ fn result_dict<'py>(py: Python<'py>, res: BatchResult, b: &Batch) -> PyResult<Bo
     }
     d.set_item("logs", logs)?;
     d.set_item("n_dof", n_dof)?;
+    d.set_item("metrics", metric_description(py)?)?;
+    // every metric of the summary, from its description: a new field needs no change here
+    for (j, (name, kind)) in Summary::METRICS.iter().enumerate() {
+        if d.contains(*name)? {
+            return Err(InternalError::new_err(format!(
+                "summary metric `{name}` has the name of another Monte Carlo key"
+            )));
+        }
+        let first = |x: &mc::RunRecord| x.slots(j)[0];
+        match kind {
+            MetricKind::Scalar => d.set_item(
+                *name,
+                PyArray1::from_vec(py, r.iter().map(first).collect::<Vec<f64>>()),
+            )?,
+            MetricKind::Count => d.set_item(
+                *name,
+                PyArray1::from_vec(py, r.iter().map(|x| first(x) as i64).collect::<Vec<i64>>()),
+            )?,
+            MetricKind::Flag => d.set_item(
+                *name,
+                PyArray1::from_vec(py, r.iter().map(|x| first(x) != 0.0).collect::<Vec<bool>>()),
+            )?,
+            MetricKind::PerDof => {
+                let v: Vec<f64> = r
+                    .iter()
+                    .flat_map(|x| x.slots(j)[..n_dof].iter().copied())
+                    .collect();
+                d.set_item(*name, PyArray1::from_vec(py, v).reshape([n, n_dof])?)?
+            }
+        }
+    }
     Ok(d)
+}
+
+/// The summary's metrics as ((name, kind), ...), kind "scalar", "count", "bool" or "per_dof".
+fn metric_description(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
+    PyTuple::new(
+        py,
+        Summary::METRICS
+            .iter()
+            .map(|(name, kind)| (*name, kind.name())),
+    )
 }
 
 /// monte_carlo_scenario(scenario_json, dispersions_json, seed, index) -> (json, samples)
@@ -219,5 +254,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "MONTE_CARLO_STATUS_NAMES",
         PyTuple::new(m.py(), RunStatus::NAMES)?,
     )?;
+    m.add(
+        "MONTE_CARLO_DIVERGED_KIND_NAMES",
+        PyTuple::new(m.py(), mc::DIVERGED_KIND_NAMES)?,
+    )?;
+    m.add("SUMMARY_METRICS", metric_description(m.py())?)?;
     Ok(())
 }
