@@ -40,7 +40,8 @@ def faults(rng: np.random.Generator, onset: float):
 
 
 def sweep(runs_per_cell: int = 4, seed: int = 1):
-    base = auvftc.paper_scenario("ellipse-case1").robust()
+    # 120 s: the recovery window of a fault at 90 s ends at 105 s
+    base = auvftc.paper_scenario("ellipse-case1").robust().replace(t_final=120.0)
     out = {}
     for cname, cfg in CONFIGS.items():
         rng = np.random.default_rng(seed)
@@ -66,7 +67,11 @@ def sweep(runs_per_cell: int = 4, seed: int = 1):
     return out
 
 
-if __name__ == "__main__":
+def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == "detection":
+        n = int(sys.argv[2]) if len(sys.argv) > 2 else 200
+        print(detection_table(detection(n)))
+        return
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 4
     seed = int(sys.argv[2]) if len(sys.argv) > 2 else 1
     res = sweep(n, seed)
@@ -82,5 +87,53 @@ if __name__ == "__main__":
                 row.append(f"{100 * ok / m:.0f} % / {100 * div / m:.0f} %")
             row.append(f"{100 * tot[0] / tot[2]:.1f} % / {100 * tot[1] / tot[2]:.1f} %")
             print(f"| {cname} | {grp} | " + " | ".join(row) + " |")
-    umax = max(c[3] for cell in res.values() for c in cell.values())
-    print(f"\nruns per cell: {n * 4} ({n} per thruster); max |u_cmd| over all runs: {umax:.3g} N")
+    print(f"\nruns per cell: {n * 4} ({n} per thruster); max |u_cmd| per configuration:")
+    for cname, cell in res.items():
+        print(f"- {cname}: {max(c[3] for c in cell.values()):.3g} N")
+
+
+def longest_run(mask: np.ndarray) -> int:
+    """Length of the longest run of True in a 1-D boolean array."""
+    best = run = 0
+    for v in mask:
+        run = run + 1 if v else 0
+        best = max(best, run)
+    return best
+
+
+def detection(n: int = 200, seed: int = 5):
+    """False alarms on fault-free runs and isolation times of total failures, per estimator:
+    a false alarm is k_hat > 0.3 on some thruster for over 1 s; isolation is k_hat > 0.8."""
+    base = auvftc.paper_scenario("ellipse-case1").robust().replace(t_final=120.0)
+    out = {}
+    for est in ("thruster_feedback", "motion"):
+        rng = np.random.default_rng(seed)
+        fa, iso = 0, []
+        for _ in range(n):
+            unc, s_run = float(rng.uniform(0.5, 1.0)), int(rng.integers(0, 2**31))
+            sc = base.replace(uncertainty=unc, seed=s_run, fault_estimation=est)
+            r = auvftc.simulate(sc)
+            if any(longest_run(r.k_hat[:, j] > 0.3) > 100 for j in range(8)):
+                fa += 1
+            th, onset = int(rng.integers(0, 8)), float(rng.uniform(10, 90))
+            r = auvftc.simulate(sc.with_fault(th, TotalFailure(onset=onset)))
+            k = int(np.searchsorted(r.t, onset))
+            hit = np.where(r.k_hat[k:, th] > 0.8)[0]
+            iso.append(hit[0] * sc.dt if len(hit) else np.inf)
+        out[est] = (fa / n, np.array(iso))
+    return out
+
+
+def detection_table(out) -> str:
+    lines = ["| estimator | fault-free runs with a false alarm | isolation of a total failure: "
+             "median / p95 / never |", "|---|---|---|"]
+    for est, (fa, iso) in out.items():
+        fin = iso[np.isfinite(iso)]
+        lines.append(f"| {est} | {100 * fa:.1f} % | {np.median(fin):.2f} s / "
+                     f"{np.percentile(fin, 95):.2f} s / {np.count_nonzero(~np.isfinite(iso))} "
+                     f"of {len(iso)} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()

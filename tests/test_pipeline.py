@@ -24,7 +24,8 @@ def test_paper_scenarios_keep_the_paper_form(case1):
     assert case1.guidance == Guidance.paper()
     rb = case1.robust()
     assert rb.allocation.kind == "constrained"
-    assert rb.fault_estimation.kind == "motion"
+    assert rb.fault_estimation.kind == "thruster_feedback"
+    assert case1.robust("motion").fault_estimation == FaultEstimation.motion()
     assert rb.guidance.reference == "saturated" and rb.guidance.tube
     assert rb.paper_form() == case1
 
@@ -90,9 +91,9 @@ def test_thruster_feedback_isolates_a_failure_and_a_stuck_thruster(case1):
         sc = case1.robust().replace(fault_estimation="thruster_feedback").with_fault(th, fault)
         r = auvftc.simulate(sc)
         k = np.searchsorted(r.t, 30.0)
-        # isolated within 1 s (once isolated it is no longer commanded, the fit's prior pulls it
-        # back towards healthy and it is re-tried: see docs/ftc.md); no false alarm before
-        assert r.k_hat[k:k + 100, th].max() > 0.8
+        # isolated within 5 s (thruster 3 carries only ~5 N at the onset, so the fit takes
+        # 3.4 s; then latched: no longer commanded, see docs/ftc.md); no false alarm before
+        assert r.k_hat[k:k + 500, th].max() > 0.8
         assert r.k_hat[:k].max() < 0.3
         assert abs(r.stuck_hat[-1, th] - stuck) < 5.0
         assert r.summary["z1_recovered"] and r.summary["e_recovered"]

@@ -142,7 +142,7 @@ def test_the_table_is_large_enough() -> None:
 
 
 def test_unknown_names() -> None:
-    with pytest.raises(auvftc.ParameterError, match="expected a paper scenario"):
+    with pytest.raises(auvftc.ParameterError, match="expected a named scenario"):
         auvftc.paper_scenario("nope")
     with pytest.raises(auvftc.ScenarioError, match="unknown field"):
         auvftc.Scenario.from_dict({**BASE.to_dict(), "colour": "red"})

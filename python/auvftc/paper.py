@@ -138,22 +138,54 @@ def _builders() -> Dict[str, Callable[[], Scenario]]:
     return b
 
 
+#: A start far from the ellipse: 10 m north, 8 m west, 3 m deep of its start, rolled,
+#: pitched, and heading 172 deg away from the path.
+FAR_START = (10.0, -8.0, 3.0, 0.2, -0.2, 3.0)
+
+
+def _beyond_builders() -> Dict[str, Callable[[], Scenario]]:
+    """Scenarios beyond the paper, each beside its paper-form twin (``-paper``)."""
+    b: Dict[str, Callable[[], Scenario]] = {}
+    for form in ("", "-paper"):
+        def far(form: str = form) -> Scenario:
+            sc = _odin(f"ellipse-far-start{form}", Ellipse(), eta0=FAR_START).replace(
+                t_final=150.0, t_transient=60.0)
+            return sc if form else sc.robust()
+
+        def lost(form: str = form) -> Scenario:
+            sc = _odin(f"ellipse-thruster4-lost{form}", Ellipse()).replace(
+                t_final=120.0).with_fault(3, TotalFailure(onset=30.0))
+            return sc if form else sc.robust()
+
+        b[f"ellipse-far-start{form}"] = far
+        b[f"ellipse-thruster4-lost{form}"] = lost
+    return b
+
+
 _BUILDERS = _builders()
+_BEYOND = _beyond_builders()
 
 #: Names of every paper scenario, in the order of the paper.
 PAPER_SCENARIOS: List[str] = list(_BUILDERS)
+#: Scenarios beyond the paper (the robust pipeline, ``scenario.robust()``), each with its
+#: paper-form twin: ``ellipse-far-start`` (start 13 m from the path, heading 172 deg off) and
+#: ``ellipse-thruster4-lost`` (thruster 4, index 3, fails at 30 s).
+BEYOND_SCENARIOS: List[str] = list(_BEYOND)
+#: Every named scenario.
+SCENARIOS: List[str] = PAPER_SCENARIOS + BEYOND_SCENARIOS
 
 
 def paper_scenario(name: str) -> Scenario:
-    """The named scenario of the paper (see ``PAPER_SCENARIOS``)."""
-    try:
-        return _BUILDERS[name]()
-    except KeyError:
+    """The named scenario (see ``PAPER_SCENARIOS`` and ``BEYOND_SCENARIOS``)."""
+    builder = _BUILDERS.get(name) or _BEYOND.get(name)
+    if builder is None:
         from . import _core
 
         raise _core.ParameterError(
-            f"invalid parameter `name` = {name!r}: expected a paper scenario, one of "
-            f"{', '.join(PAPER_SCENARIOS)}") from None
+            f"invalid parameter `name` = {name!r}: expected a named scenario, one of "
+            f"{', '.join(SCENARIOS)}")
+    return builder()
 
 
-__all__ = ["PAPER_CLAIMS", "PAPER_MAX_ABS_Z1", "PAPER_SCENARIOS", "paper_scenario"]
+__all__ = ["BEYOND_SCENARIOS", "PAPER_CLAIMS", "PAPER_MAX_ABS_Z1", "PAPER_SCENARIOS",
+           "SCENARIOS", "paper_scenario"]

@@ -105,8 +105,8 @@ def _t_transient(result: Result) -> float:
 
 def figure_path(result: Result) -> Figure:
     """(a) 6-DOF: 3-D path (x, y, z in m; z is NED, down, drawn downwards) with the desired
-    trajectory eta_d and the start point. 1-DOF: yaw angle (rad) vs the desired psi_d and the
-    reference psi_R."""
+    trajectory eta_d, the reference eta_R the law tracks (grey) and the start point. 1-DOF:
+    yaw angle (rad) vs the desired psi_d and the reference psi_R."""
     t = result.t
     s = _stride(len(t))
     if result.scenario.n_dof == 6:
@@ -114,6 +114,10 @@ def figure_path(result: Result) -> Figure:
         ax = fig.add_subplot(projection="3d")
         eta, eta_d = result.eta[::s], result.eta_d[::s]
         ax.plot(eta_d[:, 0], eta_d[:, 1], eta_d[:, 2], "k--", lw=1.0, label="desired $\\eta_d$")
+        if "eta_R" in result.arrays:
+            eta_r = result.eta_R[::s]
+            ax.plot(eta_r[:, 0], eta_r[:, 1], eta_r[:, 2], color="0.6", lw=0.8,
+                    label="reference $\\eta_R$")
         ax.plot(eta[:, 0], eta[:, 1], eta[:, 2], "C0", lw=1.4, label="AUV")
         ax.scatter([result.eta[0, 0]], [result.eta[0, 1]], [result.eta[0, 2]], color="C3",
                    s=18, label="start")
@@ -162,7 +166,8 @@ def _draw_band(ax: Any, eps: float, t_transient: float) -> None:
 
 def figure_z1(result: Result) -> Figure:
     """(b) z1 = eta - eta_R per DOF (m, rad) with the region +-eps1 shaded and a vertical
-    line at t_transient (10 s), after which the paper's tables measure max |z1|."""
+    line at t_transient (10 s), after which the paper's tables measure max |z1|; beside it
+    (dashed) e = eta - eta_d, the error a user of the vehicle sees (angles wrapped)."""
     n = result.scenario.n_dof
     fig = _figure((9.0, 6.4) if n == 6 else (7.0, 3.6))
     axes = _z1_axes(fig, n)
@@ -172,15 +177,23 @@ def figure_z1(result: Result) -> Figure:
     names = result.dof_names
     for i, ax in enumerate(axes):
         _draw_band(ax, float(eps[i]), _t_transient(result))
-        ax.plot(t[::s], result.z1[::s, i], "C0", lw=1.0)
+        ax.plot(t[::s], result.z1[::s, i], "C0", lw=1.0, label="$z_1 = \\eta - \\eta_R$")
+        if "e" in result.arrays:
+            ax.plot(t[::s], result.e[::s, i], "C1", lw=0.8, ls="--",
+                    label="$e = \\eta - \\eta_d$")
+            lim = 4.0 * float(eps[i])
+            if np.nanmax(np.abs(result.e[:, i])) > lim:
+                ax.set_ylim(-lim, lim)
         _stop_marker(ax, result)
         ax.set_ylabel(f"$z_1$ {names[i]} ({_UNITS[names[i]]})", fontsize=8)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=7)
     for ax in axes[-1:] + (axes[2:3] if n == 6 else []):
         ax.set_xlabel("t (s)")
-    fig.suptitle(_title(result, "tracking error $z_1$, region $\\pm\\varepsilon_1$ shaded"),
-                 fontsize=9)
+    if "e" in result.arrays:
+        axes[0].legend(fontsize=7, loc="upper right")
+    fig.suptitle(_title(result, "tracking errors $z_1$ and $e$, region $\\pm\\varepsilon_1$ "
+                                "shaded"), fontsize=9)
     return fig
 
 
@@ -227,7 +240,8 @@ def figure_thrust(result: Result, zoom: float = 5.0) -> Figure:
 
 
 def figure_fault(result: Result) -> Figure:
-    """(d) Fault profile: loss of effectiveness k_ii(t) per thruster (0 healthy, 1 failed)."""
+    """(d) Fault profile: loss of effectiveness k_ii(t) per thruster (0 healthy, 1 failed),
+    and (dashed) the estimate k_hat the allocator used, where fault estimation is on."""
     fig = _figure((7.0, 3.4))
     ax = fig.add_subplot()
     t = result.t
@@ -238,6 +252,13 @@ def figure_fault(result: Result) -> Figure:
         if np.any(K[:, j] != 0):
             any_fault = True
             ax.plot(t[::s], K[::s, j], color=f"C{j % 10}", lw=1.2, label=f"thruster {j + 1}")
+    kh = result.arrays.get("k_hat")
+    if kh is not None and np.any(kh != 0):
+        for j in range(kh.shape[1]):
+            if np.any(kh[:, j] > 0.05):
+                ax.plot(t[::s], kh[::s, j], color=f"C{j % 10}", lw=0.9, ls="--",
+                        label=f"estimate $\\hat k$ {j + 1}")
+                any_fault = True
     if not any_fault:
         ax.plot(t[::s], K[::s, 0], color="0.5", lw=1.0, label="all thrusters healthy")
     ax.set_ylim(-0.05, 1.05)

@@ -266,6 +266,9 @@ def entry(run: Run) -> dict[str, Any]:
         "stopped_at": _num(info.get("t")), "stopped_quantity": info.get("quantity"),
         "t_end": t_end, "steps": steps,
         "max_abs_z1_after_10s": max_after,
+        "max_abs_e_after_10s": (_nums(m["max_abs_e_after"]) if has_after and "max_abs_e_after" in m
+                                else [None] * n),
+        "e_in_region_after_10s": bool(m.get("e_in_region_after", False)),
         "ratio_to_paper": ([None if (o is None or not p) else o / p
                             for o, p in zip(max_after, paper)] if paper else None),
         "in_region_after_10s": bool(m["in_region_after"]),
@@ -440,6 +443,20 @@ def _range(vals: Sequence[Any]) -> str:
     if not v:
         return "—"
     return _g(min(v)) if min(v) == max(v) else f"{_g(min(v))}–{_g(max(v))}"
+
+
+def _both_errors(entries: Sequence[dict[str, Any]]) -> str:
+    """The table of max |z1| and max |e| after 10 s for every 6-DOF paper run."""
+    rows: list[list[str]] = []
+    for e in entries:
+        if e["role"] != "paper" or len(e["max_abs_z1_after_10s"]) != 6:
+            continue
+        ee = e.get("max_abs_e_after_10s", [None] * 6)
+        rows.append([f"`{e['name']}`", "z1"] + [_g(v) for v in e["max_abs_z1_after_10s"]]
+                    + ["yes" if e["in_region_after_10s"] else "no"])
+        rows.append(["", "e"] + [_g(v) for v in ee]
+                    + ["yes" if e.get("e_in_region_after_10s") else "no"])
+    return _md_table(["run", "error"] + list(DOF6) + ["in region"], rows)
 
 
 def _position_text(entries: Sequence[dict[str, Any]]) -> str:
@@ -967,6 +984,11 @@ def report_md(entries: Sequence[dict[str, Any]], fig_paths: Sequence[Path], out:
         parts += ["", "### Where ours differ by more than a factor of 2", "",
                   _differences(entries), ""]
     parts += [
+        "## Both errors: z1 = η − η_R and e = η − η_d", "",
+        "max |z1| and max |e| after 10 s per DOF (m, rad): the metrics of the paper's tables are "
+        "on z1, the error from the lagging, adjusted reference η_R; e is the error from the "
+        "desired path that a user of the vehicle sees (angles wrapped).", "",
+        _both_errors(entries), "",
         "## §5.1.3: region-potential-function controller vs ours (Figs. 5–6)", "", comp_md, "",
         "## Literal Eq. 19c/20d vs the documented fix", "", _literal_vs_fix(entries), "",
         "## Energy", "", energy_md, "",

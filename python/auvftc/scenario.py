@@ -470,7 +470,9 @@ class FaultEstimation(_Data):
     thrust, with noise_std (N) and delay (s); window (s) of the fit) or "motion" (from the
     vehicle's motion alone; window (s) of the effectiveness fit, bias_window (s) of the bias,
     excitation: amplitude of the null-space probing signal as a fraction of the thrust limits).
-    None for a setting means the core's default. ``FaultEstimation()`` is "motion".
+    None for a setting means the core's default. ``FaultEstimation()`` is the recommended
+    "thruster_feedback" (it needs a measurement of each thruster's thrust, e.g. from its RPM;
+    "motion" needs none but does not yet reach its targets, see ``docs/ftc.md``).
     """
 
     kind: str = field(default_factory=lambda: _pipeline("robust", "fault_estimation")["kind"])
@@ -505,8 +507,13 @@ class FaultEstimation(_Data):
 
     @classmethod
     def robust(cls) -> FaultEstimation:
-        """The recommended motion-based estimator."""
+        """The recommended estimator (thruster feedback)."""
         return cls()
+
+    @classmethod
+    def motion(cls) -> FaultEstimation:
+        """From the vehicle's motion alone (no thrust measurement)."""
+        return cls(kind="motion")
 
     def to_dict(self) -> Dict[str, Any]:
         return _tagged(self, ("window", "bias_window", "noise_std", "delay", "excitation"))
@@ -666,12 +673,14 @@ class Scenario(_Data):
         """The region the metrics use."""
         return self.region or self.controller.region
 
-    def robust(self) -> Scenario:
-        """A copy with the beyond-the-paper pipeline: constrained allocation, motion-based
-        fault estimation and robust guidance (saturated lag-free reference from the measured
-        state, wrapped angles, the tube). See ``docs/ftc.md`` for what it achieves so far."""
+    def robust(self, fault_estimation: Union[FaultEstimation, str, None] = None) -> Scenario:
+        """A copy with the recommended beyond-the-paper pipeline: constrained allocation,
+        fault estimation from thruster feedback (or `fault_estimation`, e.g. "motion") and
+        robust guidance (saturated lag-free reference from the measured state, wrapped angles,
+        the tube). ``docs/ftc.md`` and ``docs/guidance.md`` give what it achieves."""
         return self.replace(allocation=Allocation.robust(),
-                            fault_estimation=FaultEstimation.robust(),
+                            fault_estimation=(fault_estimation if fault_estimation is not None
+                                              else FaultEstimation.robust()),
                             guidance=Guidance.robust())
 
     def paper_form(self) -> Scenario:

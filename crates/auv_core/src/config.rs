@@ -693,7 +693,7 @@ pub fn presets_json() -> String {
             },
             "robust": {
                 "allocation": AllocationConfig::constrained(),
-                "fault_estimation": FaultEstimationConfig::motion(),
+                "fault_estimation": FaultEstimationConfig::thruster_feedback(),
                 "guidance": GuidanceConfig::robust(),
             },
         },

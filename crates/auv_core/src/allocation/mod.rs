@@ -32,6 +32,15 @@ use serde::{Deserialize, Serialize};
 /// Effectiveness below which a thruster is treated as lost: its column leaves B_eff and its
 /// command is driven to zero.
 pub const LOST_EFFECTIVENESS: f64 = 0.2;
+/// Weight of the attitude components (roll, pitch, yaw) of the wrench error, relative to
+/// position, in the constrained allocator's default W_v: when the demand cannot be met, the
+/// attitude is kept and the position given up first (a vehicle that keeps its attitude can
+/// recover its position; one that rolls over or spins cannot).
+pub const ATTITUDE_PRIORITY: f64 = 10.0;
+/// Lowest frequency of the probing signal (Hz).
+pub const PROBE_F0: f64 = 0.07;
+/// Frequency step between thrusters of the probing signal (Hz).
+pub const PROBE_DF: f64 = 0.029;
 
 fn default_regularization() -> f64 {
     1e-9
@@ -55,7 +64,7 @@ pub enum AllocationConfig {
     Constrained {
         /// W_v: weight of each wrench component's error (per DOF; empty: 1 / the DOF's thrust
         /// capacity Σ_j |B_ij| max(|u_min,j|, u_max,j), so that errors are compared as
-        /// fractions of what the thrusters can do).
+        /// fractions of what the thrusters can do, × [`ATTITUDE_PRIORITY`] for the angles).
         #[serde(default)]
         wrench_weights: Vec<f64>,
         /// ε: weight of the thrust norm ‖u / u_ref‖² against the wrench error (dimensionless;
@@ -157,8 +166,15 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
         let capacity = SVector::<f64, N>::from_fn(|i, _| {
             (0..M).map(|j| b[(i, j)].abs() * u_ref[j]).sum::<f64>()
         });
+        let prio = |i: usize| {
+            if crate::guidance::is_angle(N, i) {
+                ATTITUDE_PRIORITY
+            } else {
+                1.0
+            }
+        };
         let (mut wv, mut eps, mut iters) = (
-            capacity.map(|c| 1.0 / c),
+            SVector::<f64, N>::from_fn(|i, _| prio(i) / capacity[i]),
             default_regularization(),
             default_max_iterations(),
         );
@@ -220,7 +236,8 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
     }
 
     /// Add a probing signal of `fraction` × each thruster's limit to every allocation: a sum
-    /// of sinusoids at distinct frequencies (0.31 + 0.17 i Hz for thruster i) projected onto
+    /// of sinusoids at distinct low frequencies ([`PROBE_F0`] + i [`PROBE_DF`] Hz for thruster
+    /// i, slow enough to use a small part of the thrusters' rate limits) projected onto
     /// the null space of the healthy thrusters' B_eff, so that it produces no wrench while every
     /// thruster is as believed, and excites the fault estimator. Ignored by `paper`. `dt` is the
     /// control interval (s).
@@ -236,7 +253,7 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
     fn probe(&self) -> SVector<f64, M> {
         let t = self.step as f64 * self.dt;
         let s = SVector::<f64, M>::from_fn(|j, _| {
-            let f = 0.31 + 0.17 * j as f64;
+            let f = PROBE_F0 + PROBE_DF * j as f64;
             self.excitation[j] * (std::f64::consts::TAU * f * t + 1.3 * j as f64).sin()
         });
         self.null_proj * s

@@ -464,7 +464,20 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         out.eta_d_adj = eta_d_adj;
         out.rho_hat = self.rho_hat;
         out.phi = phi_final;
-        // Eq. 20a–d, explicit Euler over T
+        // Eq. 20a–d, explicit Euler over T. Beyond the paper (any allocator but the paper's):
+        // no adaptation while the allocator could not deliver the demand, since an error that
+        // comes from the thrusters' limits is not an uncertainty the bounds should grow for
+        // (adaptive-law anti-windup)
+        if !alloc.is_paper() && degraded {
+            self.reference.step_for(
+                &Desired {
+                    eta: eta_d_adj,
+                    ..*desired
+                },
+                self.dt,
+            );
+            return Ok(());
+        }
         let dt = self.dt;
         let gm = &self.gamma;
         self.rho_hat[0] += gm[0].component_mul(&g) * dt;

@@ -112,6 +112,15 @@ impl FaultEstimationConfig {
         }
     }
 
+    /// The thruster-feedback estimator with its default settings (1 N noise, 0.05 s delay).
+    pub fn thruster_feedback() -> Self {
+        FaultEstimationConfig::ThrusterFeedback {
+            noise_std: default_noise(),
+            delay: default_delay(),
+            window: default_feedback_window(),
+        }
+    }
+
     /// The motion-based estimator with its default settings.
     pub fn motion() -> Self {
         FaultEstimationConfig::Motion {
@@ -232,26 +241,28 @@ impl<const M: usize> ThrustSensor<M> {
     }
 }
 
-/// Per-thruster least squares with exponential forgetting of the measured thrust y on the
-/// expected thrust ū (the estimator of `thruster_feedback`): the effectiveness
-/// a = (S_yū + ρ) / (S_ūū + ρ), S the forgetting sums (time constant `window`) and ρ a small
-/// prior weight towards a = 1 that keeps an idle thruster healthy; the offset c = y − a ū
-/// (a clamped to [0, 1]) filtered alike is the thrust of a thruster that no longer follows its
-/// command.
+/// Per-thruster least squares with exponential forgetting (time constant `window`) of the
+/// measured thrust y on the expected thrust ū: y = a ū + c, a the effectiveness and c the
+/// thrust of a thruster that no longer follows its command (the estimator of
+/// `thruster_feedback`). A ridge prior of weight ρ towards (a, c) = (1, 0) keeps the fit defined
+/// while ū hardly varies (an idle or steady thruster stays healthy); with a varying command the
+/// data dominate it. Units are normalised by the thruster's limit.
 #[derive(Clone, Debug)]
 pub struct FeedbackEstimator<const M: usize> {
     /// Expected thrust, delayed like the measurement.
     line: Vec<SVector<f64, M>>,
     head: usize,
-    s_yu: SVector<f64, M>,
-    s_uu: SVector<f64, M>,
-    c: SVector<f64, M>,
+    /// Forgetting sums per thruster: [Σ1, Σū, Σū², Σy, Σyū].
+    sums: [[f64; 5]; M],
     lambda: f64,
     u_ref: SVector<f64, M>,
     pub estimate: FaultEstimate<M>,
 }
 
-/// Prior weight of the feedback fit, in (fraction of the limit)² × samples.
+/// Below this fraction of its limit, an isolated thruster's command carries no information.
+const IDLE_FRACTION: f64 = 0.05;
+
+/// Weight ρ of the feedback fit's prior, in (fraction of the limit)² × samples.
 const FEEDBACK_PRIOR: f64 = 2e-3;
 
 impl<const M: usize> FeedbackEstimator<M> {
@@ -259,9 +270,7 @@ impl<const M: usize> FeedbackEstimator<M> {
         FeedbackEstimator {
             line: vec![SVector::zeros(); delay_steps + 1],
             head: 0,
-            s_yu: SVector::zeros(),
-            s_uu: SVector::zeros(),
-            c: SVector::zeros(),
+            sums: [[0.0; 5]; M],
             lambda: (-dt / window).exp(),
             u_ref,
             estimate: FaultEstimate::healthy(),
@@ -275,17 +284,36 @@ impl<const M: usize> FeedbackEstimator<M> {
         self.head = (self.head + 1) % n;
         let ubar = self.line[self.head % n];
         let l = self.lambda;
+        let r = FEEDBACK_PRIOR;
         for i in 0..M {
             let (x, y) = (ubar[i] / self.u_ref[i], measured[i] / self.u_ref[i]);
-            self.s_yu[i] = l * self.s_yu[i] + x * y;
-            self.s_uu[i] = l * self.s_uu[i] + x * x;
-            let a = (self.s_yu[i] + FEEDBACK_PRIOR) / (self.s_uu[i] + FEEDBACK_PRIOR);
+            let s = &mut self.sums[i];
+            for (k, v) in [1.0, x, x * x, y, x * y].into_iter().enumerate() {
+                s[k] = l * s[k] + v;
+            }
+            let latched = self.estimate.effectiveness[i];
+            let (a, c) = if latched < LOST && x.abs() < IDLE_FRACTION {
+                // an isolated thruster is no longer commanded: its data say nothing about a,
+                // which stays latched (no recovery of an intermittent fault without a command),
+                // but still give what it delivers, c = (Σy − a Σū) / (Σ1 + ρ)
+                (latched, (s[3] - latched * s[1]) / (s[0] + r))
+            } else {
+                // [Σū² + ρ, Σū; Σū, Σ1 + ρ] [a; c] = [Σyū + ρ; Σy]
+                let (h11, h12, h22) = (s[2] + r, s[1], s[0] + r);
+                let (g1, g2) = (s[4] + r, s[3]);
+                let det = h11 * h22 - h12 * h12;
+                if det > 1e-12 {
+                    ((h22 * g1 - h12 * g2) / det, (h11 * g2 - h12 * g1) / det)
+                } else {
+                    (1.0, 0.0)
+                }
+            };
             let eff = a.clamp(0.0, 1.0);
-            self.c[i] = l * self.c[i] + (1.0 - l) * (measured[i] - eff * ubar[i]);
-            let stuck = eff < LOST && self.c[i].abs() > STUCK_FRACTION * self.u_ref[i];
+            let c = c * self.u_ref[i];
+            let stuck = eff < LOST && c.abs() > STUCK_FRACTION * self.u_ref[i];
             self.estimate.effectiveness[i] = eff;
             self.estimate.stuck[i] = stuck;
-            self.estimate.stuck_thrust[i] = if stuck { self.c[i] } else { 0.0 };
+            self.estimate.stuck_thrust[i] = if stuck { c } else { 0.0 };
         }
     }
 }

@@ -19,7 +19,9 @@ pub enum ReferenceKind {
     #[default]
     Paper,
     /// Velocity- and acceleration-saturated, with feedforward of η̇_d and η̈_d (lag-free):
-    /// v* = sat_vmax(η̇_d + ω_n/(2ξ) (η'_d − η_R)), η̈_R = sat_amax(η̈_d + 2ξω_n (v* − η̇_R)).
+    /// v* = sat_vmax(η̇_d + q(η'_d − η_R)), η̈_R = sat_amax(η̈_d + 2ξω_n (v* − η̇_R)), where
+    /// q(e) = ω_n/(2ξ) e near zero and √(2 a_b |e|)-shaped beyond (a_b = a_max / 2), so that
+    /// η_R brakes in time for a far target ([`reference::sqrt_controller`]).
     /// Unsaturated it is η̈_R = η̈_d + ω_n²(η'_d − η_R) + 2ξω_n(η̇_d − η̇_R): η_R → η_d with
     /// no steady lag. Saturated, η_R approaches a far path at no more than v_max.
     Saturated,

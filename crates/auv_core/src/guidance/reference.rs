@@ -30,12 +30,17 @@ impl<const N: usize> Default for Desired<N> {
 pub const VELOCITY_SHARE: f64 = 0.1;
 /// Share of a DOF's thrust capacity the derived a_max may take (over the nominal M_ii).
 pub const ACCELERATION_SHARE: f64 = 0.025;
+/// The derived angular a_max is at most this × the angular v_max (1/s).
+pub const TURN_RATE: f64 = 0.6;
 
 /// Limits of the saturated reference derived from the vehicle and the path: v_max,i is the
 /// larger of the speed at which the nominal model's drag in DOF i takes [`VELOCITY_SHARE`] of the
 /// DOF's thrust capacity and 1.25 × the path's own top speed + 0.05; a_max,i the larger of
 /// [`ACCELERATION_SHARE`] of the capacity over the nominal M_ii and 2 × the path's top
-/// acceleration + 0.02. Small shares on purpose: the thrusters' rate limits, the current and a
+/// acceleration + 0.02. For a 6-DOF vehicle the angular limits are further capped so that the
+/// Coriolis force m ω v of turning at ω_max while moving at the translational v_max takes at
+/// most the velocity share of the weakest translational capacity, and a_max,rot ≤
+/// [`TURN_RATE`] ω_max. Small shares on purpose: the thrusters' rate limits, the current and a
 /// nominal model that may be half the true one must still leave the law room to follow
 /// (`docs/guidance.md` has the study that set them). `path_v`, `path_a`: the path's top
 /// |η̇_d|, |η̈_d| per DOF.
@@ -74,7 +79,44 @@ pub fn derived_limits<const N: usize, V: Vehicle<N>>(
         v_max[i] = lo.max(1.25 * path_v[i] + 0.05);
         a_max[i] = (ACCELERATION_SHARE * capacity[i] / m[(i, i)]).max(2.0 * path_a[i] + 0.02);
     }
+    if N == 6 {
+        // turning: the Coriolis force m ω v of a turn at ω_max while moving at the translational
+        // v_max may take at most the velocity share of the weakest translational capacity, and
+        // ω_max is reached in no less than 1/TURN_RATE s
+        let (mut fmin, mut mv) = (f64::INFINITY, 0.0f64);
+        for i in 0..3 {
+            fmin = fmin.min(capacity[i]);
+            mv = mv.max(m[(i, i)] * v_max[i]);
+        }
+        let w = VELOCITY_SHARE * fmin / mv.max(1e-9);
+        for i in 3..6 {
+            v_max[i] = v_max[i].min(w).max(1.25 * path_v[i] + 0.02);
+            a_max[i] = a_max[i].min(w * TURN_RATE).max(2.0 * path_a[i] + 0.01);
+        }
+    }
     (v_max, a_max)
+}
+
+/// Share of a_max the saturated reference plans to brake with (the rest is left for the path's
+/// own acceleration).
+pub const BRAKING_SHARE: f64 = 0.5;
+
+/// The velocity that closes a position error `e` with gain `k` (1/s) near zero and, farther
+/// out, no faster than braking at `a` allows: k e for |e| ≤ a/k², else
+/// sign(e) √(2a(|e| − a/(2k²))) (C¹ at the junction). The "square-root controller" of
+/// multicopter position control (e.g. ArduPilot's `sqrt_controller`); without it a reference
+/// whose acceleration saturates overshoots a far target and rings around it.
+#[inline]
+pub fn sqrt_controller(e: f64, k: f64, a: f64) -> f64 {
+    if a.is_nan() || a <= 0.0 || a.is_infinite() {
+        return k * e;
+    }
+    let lin = a / (k * k);
+    if e.abs() <= lin {
+        k * e
+    } else {
+        e.signum() * (2.0 * a * (e.abs() - 0.5 * lin)).sqrt()
+    }
 }
 
 /// The path's top speed and acceleration per DOF (|η̇_d|, |η̈_d| over the horizon).
@@ -214,8 +256,10 @@ impl<const N: usize> ReferenceModel<N> {
     ) -> SVector<f64, N> {
         let e = self.error(&d.eta, x);
         let (wn, xi) = (self.omega_n, self.xi);
+        let k = wn / (2.0 * xi);
         SVector::from_fn(|i, _| {
-            let vs = (d.eta_dot[i] + wn / (2.0 * xi) * e[i]).clamp(-self.v_max[i], self.v_max[i]);
+            let fb = sqrt_controller(e[i], k, BRAKING_SHARE * self.a_max[i]);
+            let vs = (d.eta_dot[i] + fb).clamp(-self.v_max[i], self.v_max[i]);
             (d.eta_ddot[i] + 2.0 * xi * wn * (vs - v[i])).clamp(-self.a_max[i], self.a_max[i])
         })
     }
@@ -304,14 +348,16 @@ mod tests {
             eta: Vector1::new(100.0),
             ..Default::default()
         };
-        let (mut vmax, mut amax) = (0.0f64, 0.0f64);
+        let (mut vmax, mut amax, mut top) = (0.0f64, 0.0f64, 0.0f64);
         let dt = 0.01;
         for _ in 0..20000 {
             let a = r.accel_for(&d);
             amax = amax.max(a[0].abs());
             r.step_for(&d, dt);
             vmax = vmax.max(r.eta_r_dot[0].abs());
+            top = top.max(r.eta_r[0]);
         }
+        assert!(top <= 100.0 + 0.02, "overshoot to {top}"); // within 2 cm of a 100 m step
         assert!(vmax <= 0.8 + 1e-9 && amax <= 0.3 + 1e-12, "{vmax} {amax}");
         assert!((r.eta_r[0] - 100.0).abs() < 1e-3, "{}", r.eta_r[0]);
     }
