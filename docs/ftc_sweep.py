@@ -1,7 +1,8 @@
 """The single-fault sweep of docs/ftc.md: every thruster x fault kind, random onset and model
 factor, the paper's current, for each estimation x allocation configuration.
 
-    python docs/ftc_sweep.py [runs_per_cell] [seed]
+    python docs/ftc_sweep.py [runs_per_thruster_and_kind] [seed] [heatmap.png]
+    python docs/ftc_sweep.py detection [runs]
 
 Success = finished, and z1 = eta - eta_R and e = eta - eta_d both inside the region at every step
 from onset + 15 s (the recovery window) to the end. Prints a markdown table.
@@ -57,14 +58,40 @@ def sweep(runs_per_cell: int = 4, seed: int = 1):
                     sm = r.summary
                     ok = r.finished and sm["z1_recovered"] and sm["e_recovered"]
                     div = r.status == "diverged"
-                    key = ("1-4" if th < 4 else "5-8", kind)
-                    c = cell.setdefault(key, [0, 0, 0, 0.0])
-                    c[0] += ok
-                    c[1] += div
-                    c[2] += 1
-                    c[3] = max(c[3], sm["max_abs_u_cmd"])
+                    for key in (("1-4" if th < 4 else "5-8", kind), (th, kind)):
+                        c = cell.setdefault(key, [0, 0, 0, 0.0])
+                        c[0] += ok
+                        c[1] += div
+                        c[2] += 1
+                        c[3] = max(c[3], sm["max_abs_u_cmd"])
         out[cname] = cell
     return out
+
+
+KINDS = ["total", "stuck 0", "stuck +25%", "stuck -25%", "loss 0.5-0.95"]
+
+
+def heatmap(res, path: str) -> None:
+    """Success rate per thruster (rows) and fault kind (columns), one panel per configuration."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(res), figsize=(3.2 * len(res), 4.2), sharey=True,
+                             constrained_layout=True)
+    im = None
+    for ax, (cname, cell) in zip(axes, res.items()):
+        grid = np.array([[cell[(th, k)][0] / cell[(th, k)][2] for k in KINDS] for th in range(8)])
+        im = ax.imshow(100 * grid, vmin=0, vmax=100, cmap="RdYlGn", aspect="auto")
+        for th in range(8):
+            for j in range(len(KINDS)):
+                ax.text(j, th, f"{100 * grid[th, j]:.0f}", ha="center", va="center", fontsize=7)
+        ax.set_xticks(range(len(KINDS)), KINDS, rotation=60, fontsize=7)
+        ax.set_title(cname.replace(" (", "\n("), fontsize=8)
+    axes[0].set_yticks(range(8), [f"thruster {i + 1}" for i in range(8)], fontsize=7)
+    fig.colorbar(im, ax=axes, label="success (%): z1 and e in region from onset + 15 s")
+    fig.savefig(path, dpi=110)
 
 
 def main() -> None:
@@ -75,7 +102,7 @@ def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 4
     seed = int(sys.argv[2]) if len(sys.argv) > 2 else 1
     res = sweep(n, seed)
-    kinds = ["total", "stuck 0", "stuck +25%", "stuck -25%", "loss 0.5-0.95"]
+    kinds = KINDS
     print("| configuration | thrusters | " + " | ".join(kinds) + " | all |")
     print("|---|---|" + "---|" * (len(kinds) + 1))
     for cname, cell in res.items():
@@ -90,6 +117,9 @@ def main() -> None:
     print(f"\nruns per cell: {n * 4} ({n} per thruster); max |u_cmd| per configuration:")
     for cname, cell in res.items():
         print(f"- {cname}: {max(c[3] for c in cell.values()):.3g} N")
+    if len(sys.argv) > 3:
+        heatmap(res, sys.argv[3])
+        print(f"\nheat map: {sys.argv[3]}")
 
 
 def longest_run(mask: np.ndarray) -> int:

@@ -1,7 +1,7 @@
 """The far-start study of docs/guidance.md: 1,000 starts around the ellipse, the robust pipeline
 against the paper's form.
 
-    python docs/guidance_study.py [n_runs] [seed]
+    python docs/guidance_study.py [n_runs] [seed] [figure.png]
 
 Start x, y uniform in +-20 m, z in +-5 m (around the path's start), yaw in (-pi, pi], roll and
 pitch in +-0.3 rad, body velocities in +-0.5 m/s; the paper's current; model factor 0.5-1.0;
@@ -33,9 +33,11 @@ def study(n: int = 1000, seed: int = 3):
         for form, s in (("robust", sc.robust()), ("paper", sc)):
             r = auvftc.simulate(s, log=False)
             sm = r.summary
+            dist = float(np.hypot(np.hypot(eta0[0], eta0[1]), eta0[2]))
             out[form].append((r.status, r.status_info.get("kind"), sm["in_region_after"],
                               sm["e_in_region_after"], sm["time_to_enter"],
-                              sm["e_time_to_enter"], sm["max_abs_u_cmd"]))
+                              sm["e_time_to_enter"], sm["max_abs_u_cmd"], dist,
+                              float(r.status_info.get("t", np.nan))))
     return out
 
 
@@ -58,7 +60,39 @@ def report(out) -> str:
     return "\n".join(lines)
 
 
+def figure(out, path: str) -> None:
+    """Start distance vs the time e enters the region (robust) and vs the time the paper's
+    form stopped (its blow-ups), side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    rb = np.array([(r[7], r[5]) for r in out["robust"]], dtype=float)
+    a.scatter(rb[:, 0], rb[:, 1], s=6, color="C2")
+    a.set_xlabel("start distance from the path's start (m)")
+    a.set_ylabel("time e = eta - eta_d enters the region (s)")
+    a.set_title(f"robust(): {np.mean([r[3] for r in out['robust']]) * 100:.1f} % in region "
+                f"on z1 and e, {sum(r[0] == 'diverged' for r in out['robust'])} diverged",
+                fontsize=9)
+    a.grid(alpha=0.3)
+    pp = np.array([(r[7], r[8]) for r in out["paper"]], dtype=float)
+    b.scatter(pp[:, 0], pp[:, 1], s=6, color="C3")
+    b.set_yscale("symlog", linthresh=0.01)
+    b.set_xlabel("start distance from the path's start (m)")
+    b.set_ylabel("time the run stopped (s)")
+    b.set_title(f"paper's form: {sum(r[1] == 'numerical' for r in out['paper'])} numerical "
+                f"blow-ups of {len(out['paper'])}", fontsize=9)
+    b.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+
+
 if __name__ == "__main__":
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
     seed = int(sys.argv[2]) if len(sys.argv) > 2 else 3
-    print(report(study(n, seed)))
+    res = study(n, seed)
+    print(report(res))
+    if len(sys.argv) > 3:
+        figure(res, sys.argv[3])
+        print(f"\nfigure: {sys.argv[3]}")

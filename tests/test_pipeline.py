@@ -30,6 +30,23 @@ def test_paper_scenarios_keep_the_paper_form(case1):
     assert rb.paper_form() == case1
 
 
+def test_scenarios_built_from_scratch_get_the_robust_pipeline(case1, tmp_path):
+    mine = auvftc.Scenario(name="mine", vehicle=case1.vehicle, thrusters=case1.thrusters,
+                           controller=case1.controller, trajectory=case1.trajectory,
+                           eta0=case1.eta0)
+    assert (mine.allocation, mine.fault_estimation, mine.guidance) == (
+        Allocation.robust(), FaultEstimation.robust(), Guidance.robust())
+    d = case1.to_dict()
+    for k in ("allocation", "fault_estimation", "guidance"):
+        d.pop(k)
+    assert auvftc.Scenario.from_dict(d).guidance == Guidance.robust()
+    p = tmp_path / "derived.toml"
+    p.write_text('base = "ellipse-case1"\nt_final = 20.0\n')
+    derived = auvftc.Scenario.from_toml(p)
+    assert derived.allocation == Allocation.paper() and derived.guidance == Guidance.paper()
+    assert case1.replace(t_final=5.0).fault_estimation == FaultEstimation.none()
+
+
 def test_names_tables_and_toml_round_trip(case1, tmp_path):
     sc = case1.replace(allocation="weighted", fault_estimation="oracle", guidance="robust")
     assert sc.allocation == Allocation(kind="weighted")

@@ -611,10 +611,11 @@ class Scenario(_Data):
     (``FaultEstimation``) and guidance (``Guidance``), each also given as a name
     (``sc.replace(allocation="constrained", fault_estimation="motion")``);
     recovery_window (s): the ``*_recovered`` metrics hold from the first fault onset + this.
-    Defaults: the paper's form (``Allocation.paper()``, ``FaultEstimation.none()``,
-    ``Guidance.paper()``). ``scenario.robust()`` selects the beyond-the-paper pipeline; it is
-    not yet the default because it does not yet meet its targets (``docs/ftc.md`` has the
-    measured success rates).
+    A scenario you build gets the recommended, safe pipeline by default (``Allocation()``:
+    constrained; ``FaultEstimation()``: thruster feedback; ``Guidance()``: robust), the same as
+    ``scenario.robust()``; the paper's named scenarios (and TOML files whose ``base`` is one)
+    keep the paper's form (``scenario.paper_form()``). ``docs/ftc.md`` and
+    ``docs/guidance.md`` give the measured success rates.
     """
 
     name: str
@@ -634,9 +635,9 @@ class Scenario(_Data):
     eta_noise_std: Vec = ()
     region: Vec = ()
     t_transient: float = 10.0
-    allocation: Allocation = field(default_factory=Allocation.paper)
-    fault_estimation: FaultEstimation = field(default_factory=FaultEstimation.none)
-    guidance: Guidance = field(default_factory=Guidance.paper)
+    allocation: Allocation = field(default_factory=Allocation.robust)
+    fault_estimation: FaultEstimation = field(default_factory=FaultEstimation.robust)
+    guidance: Guidance = field(default_factory=Guidance.robust)
     recovery_window: float = 15.0
 
     def __post_init__(self) -> None:
