@@ -94,7 +94,44 @@ def heatmap(res, path: str) -> None:
     fig.savefig(path, dpi=110)
 
 
+def double(runs_per_pair: int = 3, seed: int = 13):
+    """Rank-preserving double total failures: ODIN keeps rank 6 only when one horizontal
+    (1-4) and one vertical (5-8) thruster fail, 16 pairs; the second 0-20 s after the first."""
+    base = auvftc.paper_scenario("ellipse-case1").robust().replace(t_final=140.0)
+    out = {}
+    for cname, cfg in CONFIGS.items():
+        if cfg.get("allocation") == "paper" or cfg.get("fault_estimation") == "none":
+            continue
+        rng = np.random.default_rng(seed)
+        ok = div = n = 0
+        for h in range(4):
+            for v in range(4, 8):
+                for _ in range(runs_per_pair):
+                    t1 = float(rng.uniform(10, 70))
+                    t2 = t1 + float(rng.uniform(0, 20))
+                    first, second = (h, v) if rng.uniform() < 0.5 else (v, h)
+                    # recovery window from the second onset: (t2 - t1) + 15 s after the first
+                    sc = base.replace(uncertainty=float(rng.uniform(0.5, 1.0)),
+                                      seed=int(rng.integers(0, 2**31)),
+                                      recovery_window=t2 - t1 + 15.0, **cfg)
+                    sc = sc.with_fault(first, TotalFailure(onset=t1)).with_fault(
+                        second, TotalFailure(onset=t2))
+                    r = auvftc.simulate(sc, log=False)
+                    sm = r.summary
+                    ok += bool(r.finished and sm["z1_recovered"] and sm["e_recovered"])
+                    div += r.status == "diverged"
+                    n += 1
+        out[cname] = (ok, div, n)
+    return out
+
+
 def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == "double":
+        n = int(sys.argv[2]) if len(sys.argv) > 2 else 3
+        print("| configuration | success | diverged | runs |\n|---|---|---|---|")
+        for cname, (ok, div, m) in double(n).items():
+            print(f"| {cname} | {100 * ok / m:.1f} % | {100 * div / m:.1f} % | {m} |")
+        return
     if len(sys.argv) > 1 and sys.argv[1] == "detection":
         n = int(sys.argv[2]) if len(sys.argv) > 2 else 200
         print(detection_table(detection(n)))

@@ -144,3 +144,18 @@ def test_robust_guidance_starts_far_from_the_heading(case1):
     r = auvftc.simulate(sc.robust().replace(fault_estimation="oracle"), log=False).summary
     assert r["in_region_after"] and r["e_in_region_after"]
     assert r["max_abs_u_cmd"] < 1e6
+
+
+def test_motion_estimator_no_false_alarm_and_isolates_a_stuck_vertical_thruster(case1):
+    """From the motion alone: no thruster flagged on a fault-free run; a vertical thruster
+    stuck at 50 N is isolated within 2 s, and what it delivers is tracked."""
+    sc = case1.robust("motion")
+    healthy = auvftc.simulate(sc.replace(t_final=60.0))
+    assert healthy.k_hat.max() < 0.3
+    r = auvftc.simulate(sc.replace(t_final=80.0).with_fault(5, Stuck(onset=40.0, value=50.0)))
+    k = np.searchsorted(r.t, 40.0)
+    assert r.k_hat[:k].max() < 0.3
+    assert r.k_hat[k:k + 200, 5].max() > 0.8
+    assert np.delete(r.k_hat[-1], 5).max() < 0.3
+    assert r.stuck_hat[-1, 5] > 20.0
+    assert r.summary["z1_recovered"]

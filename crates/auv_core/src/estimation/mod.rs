@@ -8,12 +8,11 @@
 //!   delayed and noisy as the [`ThrustSensor`] models it; per thruster a recursive least-squares
 //!   fit y = aᵢ ū + cᵢ of the measurement on the expected thrust ū (delayed alike): aᵢ is the
 //!   effectiveness, cᵢ the thrust of a thruster that no longer follows its command.
-//! - `motion`: from the vehicle's motion alone ([`motion`]): the wrench the nominal model
-//!   needs to explain the measured accelerations is regressed on the expected thrust of each
-//!   thruster's column, τ̂ = Σᵢ θᵢ bᵢ ūᵢ + d, by recursive least squares with exponential
-//!   forgetting, a slowly adapted bias d for what the model misses (current, drag errors), and
-//!   isolation relative to the fleet (êᵢ = θᵢ / θ_ref, θ_ref the upper median), which removes a
-//!   uniform model-scale error.
+//! - `motion`: from the vehicle's motion alone ([`motion`]): the residual between the wrench the
+//!   nominal model needs to explain the measured accelerations and the wrench the thrusters
+//!   deliver as believed (with a fitted model scale and a slow bias for the current) is tested
+//!   against one single-fault hypothesis per thruster; the thruster whose column explains it is
+//!   isolated and latched.
 //!
 //! "Expected thrust" ū is the allocator's command passed through the healthy thrusters'
 //! amplitude and rate limits: what the thrusters would deliver without a fault.
@@ -252,7 +251,7 @@ pub struct FeedbackEstimator<const M: usize> {
     /// Expected thrust, delayed like the measurement.
     line: Vec<SVector<f64, M>>,
     head: usize,
-    /// Forgetting sums per thruster: [Σ1, Σū, Σū², Σy, Σyū].
+    /// Forgetting sums per thruster: `[Σ1, Σū, Σū², Σy, Σyū]`.
     sums: [[f64; 5]; M],
     lambda: f64,
     u_ref: SVector<f64, M>,

@@ -1,68 +1,98 @@
-//! Thruster fault estimation from the vehicle's motion alone.
+//! Thruster fault estimation from the vehicle's motion alone, by a bank of single-fault
+//! hypotheses on the residual of the nominal model.
 //!
 //! Over each control interval [t_k, t_k+T] the nominal model (the controller's M̂, Ĉ, D̂, ĝ)
 //! gives the wrench that explains the measured motion,
 //!
 //! τ̂_k = M̂ (ν_{k+1} − ν_k)/T + ½ (n̂(η_k, ν_k) + n̂(η_{k+1}, ν_{k+1})),  n̂ = Ĉ(ν)ν + D̂(ν)ν + ĝ(η),
 //!
-//! (the trapezoid average of Eq. 1 over the interval; no differentiation filter is needed with
-//! the zero-order hold). It is modelled as τ̂ = Σᵢ θᵢ bᵢ ūᵢ + d: θᵢ the effectiveness of
-//! thruster i as seen through the nominal model, ūᵢ its expected thrust, bᵢ its column of B,
-//! d a bias (the current's drag, which the model cannot see, and model errors). The θᵢ are
-//! fitted by recursive least squares with exponential forgetting (time constant `window`),
-//! one scalar update per DOF with the DOF normalised by its thrust capacity, covariance
-//! bounded (no forgetting while its trace exceeds a limit, so that an unexcited thruster does
-//! not wind it up); d follows the residual with the slower time constant `bias_window`
-//! (two time scales: a fault changes the fit fast, the bias slowly). This is the
-//! residual-regression approach to actuator fault estimation (Ljung & Söderström 1983 for RLS
-//! with forgetting; Omerdic & Roberts 2004 and Johansen & Fossen 2013 §4 on thruster fault
-//! accommodation for over-actuated vehicles).
+//! (the trapezoid average of Eq. 1 over the interval). With every thruster as currently
+//! believed (effectiveness êᵢ, stuck thrust sᵢ), it should be
+//! τ̂ ≈ f (Σᵢ êᵢ bᵢ ūᵢ + Σ_stuck bᵢ sᵢ) + d, with ūᵢ the expected thrust, f a scalar model scale
+//! (a nominal model f × the true one scales every wrench it infers; fitted by forgetting least
+//! squares over 20 × `window`) and d a bias
+//! for what the model misses (the current's drag; low-pass, `bias_window`). The residual
+//! r = W(τ̂ − f(…) − d), W the capacity normalisation, is then tested against one hypothesis per
+//! thruster: "thruster i lost a fraction kᵢ of its thrust and adds a constant vᵢ",
+//! r ≈ −kᵢ φᵢ + vᵢ ψᵢ with φᵢ = W f bᵢ ūᵢ, ψᵢ = W f bᵢ, fitted by forgetting least squares
+//! (`window`) with a small ridge prior. The hypotheses differ by the direction bᵢ of each
+//! thruster's column, so a fault is isolated from the direction of the residual even when the
+//! thrusters' commands move together (a joint fit of every effectiveness needs them to vary
+//! independently, which a law-driven allocation does not do: that earlier design flagged
+//! healthy thrusters in every run). A thruster is isolated when its hypothesis explains most of
+//! the residual energy (≥ [`ISOLATE_SHARE`]), clearly more than any other (≥
+//! [`ISOLATE_MARGIN`] ×), with a loss above 0.5, for [`PERSIST`] s. While a hypothesis is
+//! suspicious the scale and the bias are not adapted, so that they do not absorb the fault's
+//! signature first. The thruster is then latched (effectiveness 1 − kᵢ; once lost, what it still
+//! delivers is tracked, and over 10 % of its limit it counts as stuck), the hypotheses restart
+//! after a refractory period ([`REFRACTORY`]), and a second fault is isolated the same way on
+//! top of the first. Losses below 0.5 are left to the law's adaptive bounds (the paper's
+//! regime).
 //!
-//! A nominal model that is uniformly f × the true one makes every θᵢ ≈ f (1 − kᵢ); dividing
-//! by θ_ref, the upper median of the θᵢ, gives êᵢ = 1 − k̂ᵢ free of f. This assumes fewer than
-//! half the thrusters are faulty and that the model error is close to uniform; with one
-//! thruster there is nothing to compare with and ê stays 1.
-//!
-//! A thruster that is lost (êᵢ < 0.2) and keeps delivering thrust shows as a step of the bias
-//! along its column: the thrust is estimated as sᵢ = bᵢᵀW(d − d_iso)/(bᵢᵀWbᵢ θ_ref) with W the
-//! capacity normalisation and d_iso a slow baseline of the bias (time constant 5 × bias_window)
-//! when it was isolated; |sᵢ| above 10 % of its limit flags it stuck.
-//!
-//! Excitation: a thruster whose command hardly varies cannot be told apart from the bias
-//! (ODIN's vertical thrusters mostly hold a constant heave force). The allocator therefore adds
-//! a small probing signal in the null space of the healthy thrusters' B_eff
-//! ([`crate::allocation::Allocation::set_excitation`]): it moves every thruster but no wrench,
-//! unless a thruster is faulty, which is what makes it visible (active fault diagnosis in the
-//! actuator null space). Once lost, a thruster is no longer commanded and so no longer excited: its
-//! estimate stays lost (no recovery of intermittent faults).
+//! Sources: the residual / parity-space approach to actuator fault isolation with a bank of
+//! hypotheses (Gertler 1998, *Fault Detection and Diagnosis in Engineering Systems*; Blanke et
+//! al. 2016, *Diagnosis and Fault-Tolerant Control*, ch. 6); RLS with exponential forgetting
+//! (Ljung & Söderström 1983); thruster fault accommodation for over-actuated vehicles
+//! (Omerdic & Roberts 2004; Johansen & Fossen 2013 §4).
 
-use super::{FaultEstimate, LOST, STUCK_FRACTION};
+use super::{FaultEstimate, STUCK_FRACTION};
 use crate::plant::PlantState;
 use crate::vehicle::Vehicle;
 use nalgebra::{SMatrix, SVector};
 
-/// Trace bound of the normalised covariance.
-const P_MAX: f64 = 1e3;
+/// Share of the residual energy a hypothesis must explain to isolate its thruster.
+pub const ISOLATE_SHARE: f64 = 0.5;
+/// Factor by which the best hypothesis must explain more than the second best.
+pub const ISOLATE_MARGIN: f64 = 2.5;
+/// Smallest loss that is isolated (smaller ones are left to the law).
+pub const ISOLATE_LOSS: f64 = 0.5;
+/// Time (s) the isolation condition must hold.
+pub const PERSIST: f64 = 0.1;
+/// A hypothesis explaining this share of the residual with a loss above [`SUSPECT_LOSS`] holds
+/// the adaptation of the scale and the bias.
+pub const SUSPECT_SHARE: f64 = 0.3;
+/// See [`SUSPECT_SHARE`].
+pub const SUSPECT_LOSS: f64 = 0.3;
+/// Longest hold (s): a suspicion that neither isolates nor clears within it is let go.
+pub const MAX_SUSPECT: f64 = 3.0;
+/// Time (s) after an isolation during which no other thruster is isolated: the allocator's
+/// reconfiguration moves the vehicle, and the residual of that transient is not a fault.
+pub const REFRACTORY: f64 = 5.0;
+/// Ridge weight of each hypothesis fit (normalised units × samples).
+const RIDGE: f64 = 1e-4;
+
+/// Forgetting sums of one hypothesis: `[φφ, φψ, ψψ, rφ, rψ]`.
+type Sums = [f64; 5];
 
 /// The motion-based estimator's state.
 #[derive(Clone, Debug)]
 pub struct MotionEstimator<const N: usize, const M: usize, V: Vehicle<N>> {
     nominal: V,
     b: SMatrix<f64, N, M>,
-    /// Thrust capacity per DOF (normalisation).
-    scale: SVector<f64, N>,
+    /// 1 / thrust capacity per DOF (normalisation W).
+    w: SVector<f64, N>,
     u_ref: SVector<f64, M>,
-    theta: SVector<f64, M>,
-    p: SMatrix<f64, M, M>,
+    f: f64,
+    /// Forgetting sums of the scale fit: `[xx, xy]`.
+    f_sums: [f64; 2],
     d: SVector<f64, N>,
-    /// Slow baseline of d (5 × bias_window): what d was before a fault.
-    d_base: SVector<f64, N>,
-    d_iso: SMatrix<f64, N, M>,
-    lost: [bool; M],
+    hyp: [Sums; M],
+    s_rr: f64,
+    latched: [bool; M],
+    /// Time the isolation condition has held, per thruster (s).
+    held: [f64; M],
     lambda: f64,
+    lambda_f: f64,
     bias_rate: f64,
     warmup: f64,
     n_prev: Option<SVector<f64, N>>,
+    /// No isolation before this time (s): the refractory period after the last one.
+    quiet_until: f64,
+    /// What each lost thruster still delivers (N), tracked after isolation.
+    track: SVector<f64, M>,
+    /// A fault is suspected: the scale and the bias are held.
+    suspect: bool,
+    suspect_time: f64,
     pub estimate: FaultEstimate<M>,
 }
 
@@ -81,28 +111,35 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         MotionEstimator {
             nominal,
             b,
-            scale: capacity.map(|c| c.max(1e-9)),
+            w: capacity.map(|c| 1.0 / c.max(1e-9)),
             u_ref,
-            theta: SVector::repeat(1.0),
-            p: SMatrix::identity() * 10.0,
+            f: 1.0,
+            f_sums: [0.0; 2],
             d: SVector::zeros(),
-            d_base: SVector::zeros(),
-            d_iso: SMatrix::zeros(),
-            lost: [false; M],
+            hyp: [[0.0; 5]; M],
+            s_rr: 0.0,
+            latched: [false; M],
+            held: [0.0; M],
             lambda: (-dt / window).exp(),
+            lambda_f: (-dt / (20.0 * window)).exp(),
             bias_rate: (dt / bias_window).min(1.0),
             warmup: 1.5 * bias_window,
             n_prev: None,
+            track: SVector::zeros(),
+            quiet_until: 0.0,
+            suspect: false,
+            suspect_time: 0.0,
             estimate: FaultEstimate::healthy(),
         }
     }
 
-    /// The fitted θ (effectiveness through the nominal model) and bias d (N, N·m).
-    pub fn fit(&self) -> (SVector<f64, M>, SVector<f64, N>) {
-        (self.theta, self.d)
+    /// The fitted model scale f and bias d (N, N·m).
+    pub fn fit(&self) -> (f64, SVector<f64, N>) {
+        (self.f, self.d)
     }
 
-    /// One interval from `x0` (at t) to `x1` (at t + dt) under the expected thrust `ubar`.
+    /// One interval from `x0` (at t) to `x1` (at `t1` = t + dt) under the expected thrust
+    /// `ubar`.
     pub fn update(
         &mut self,
         t1: f64,
@@ -121,60 +158,127 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         if !tau_hat.iter().all(|x| x.is_finite()) {
             return;
         }
-        let r = tau_hat - self.d;
-        let mut p = self.p;
-        for j in 0..N {
-            let s = self.scale[j];
-            let phi = SVector::<f64, M>::from_fn(|i, _| self.b[(j, i)] * ubar[i] / s);
-            if phi.norm_squared() < 1e-12 {
+        // the wrench the thrusters deliver as currently believed
+        let est = &self.estimate;
+        let mut g = SVector::<f64, N>::zeros();
+        for i in 0..M {
+            let col = self.b.column(i);
+            if est.stuck[i] {
+                g += col * est.stuck_thrust[i];
+            } else {
+                g += col * (est.effectiveness[i] * ubar[i]);
+            }
+        }
+        // model scale f (slow): W(τ̂ − d) ≈ f W g, with a prior towards 1
+        let (x, y) = (
+            g.component_mul(&self.w),
+            (tau_hat - self.d).component_mul(&self.w),
+        );
+        // (the scale and the bias are not adapted while a fault is suspected, so that they do
+        // not absorb its signature before it is isolated)
+        if !self.suspect {
+            let lf = self.lambda_f;
+            self.f_sums[0] = lf * self.f_sums[0] + x.dot(&x);
+            self.f_sums[1] = lf * self.f_sums[1] + x.dot(&y);
+            self.f = ((self.f_sums[1] + 1e-2) / (self.f_sums[0] + 1e-2)).clamp(0.2, 5.0);
+        }
+        let model = g * self.f + self.d;
+        let r = (tau_hat - model).component_mul(&self.w);
+        let l = self.lambda;
+        self.s_rr = l * self.s_rr + r.dot(&r);
+        // the hypothesis bank
+        let mut best = (usize::MAX, 0.0f64, 0.0, 0.0);
+        let mut second = 0.0f64;
+        for i in 0..M {
+            let psi = self.b.column(i).component_mul(&self.w) * self.f;
+            if self.latched[i] {
+                if self.estimate.effectiveness[i] < super::LOST || self.estimate.stuck[i] {
+                    // keep following what a lost thruster still delivers (LMS on rᵀψ over
+                    // `window`): a failed one settles at 0, a stuck one at its thrust
+                    let pp = psi.dot(&psi).max(1e-12);
+                    let v = self.track[i] + r.dot(&psi) / pp * (1.0 - l);
+                    self.track[i] = v;
+                    let stuck = v.abs() > STUCK_FRACTION * self.u_ref[i];
+                    self.estimate.stuck[i] = stuck;
+                    self.estimate.effectiveness[i] = 0.0;
+                    self.estimate.stuck_thrust[i] = if stuck { v } else { 0.0 };
+                }
                 continue;
             }
-            let pphi = p * phi;
-            let den = 1.0 + phi.dot(&pphi);
-            let g = pphi / den;
-            let e = r[j] / s - phi.dot(&self.theta);
-            self.theta += g * e;
-            p -= g * pphi.transpose();
+            let phi = psi * ubar[i];
+            let h = &mut self.hyp[i];
+            for (k, v) in [
+                phi.dot(&phi),
+                phi.dot(&psi),
+                psi.dot(&psi),
+                r.dot(&phi),
+                r.dot(&psi),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                h[k] = l * h[k] + v;
+            }
+            // [φφ + ρ, φψ; φψ, ψψ + ρ] [−k; v] = [rφ; rψ]
+            let (a11, a12, a22) = (h[0] + RIDGE, h[1], h[2] + RIDGE);
+            let det = a11 * a22 - a12 * a12;
+            if det <= 1e-300 {
+                continue;
+            }
+            let mk = (a22 * h[3] - a12 * h[4]) / det;
+            let v = (a11 * h[4] - a12 * h[3]) / det;
+            let explained = mk * h[3] + v * h[4];
+            if explained > best.1 {
+                second = best.1;
+                best = (i, explained, -mk, v);
+            } else if explained > second {
+                second = explained;
+            }
         }
-        if p.trace() < P_MAX {
-            p /= self.lambda;
+        let (i, e, k, v) = best;
+        if !self.suspect {
+            self.d += (tau_hat - model) * self.bias_rate;
         }
-        // keep it symmetric
-        self.p = (p + p.transpose()) * 0.5;
-        let explained = self.b * self.theta.component_mul(ubar);
-        self.d += (tau_hat - explained - self.d) * self.bias_rate;
-        self.d_base += (self.d - self.d_base) * (self.bias_rate / 5.0);
-        self.decide(t1);
-    }
-
-    fn decide(&mut self, t: f64) {
-        if t < self.warmup || M < 2 {
+        self.suspect = t1 >= self.warmup
+            && e >= SUSPECT_SHARE * self.s_rr
+            && k >= SUSPECT_LOSS
+            && self.suspect_time < MAX_SUSPECT;
+        self.suspect_time = if self.suspect {
+            self.suspect_time + dt
+        } else {
+            0.0
+        };
+        if t1 < self.warmup || t1 < self.quiet_until || M < 2 {
             return;
         }
-        let mut sorted = self.theta;
-        sorted.as_mut_slice().sort_by(|a, b| a.total_cmp(b));
-        let theta_ref = sorted[M / 2].max(1e-6);
-        for i in 0..M {
-            let eff = (self.theta[i] / theta_ref).clamp(0.0, 1.0);
-            let lost = eff < LOST;
-            if lost && !self.lost[i] {
-                self.d_iso.set_column(i, &self.d_base);
+        let mut isolate = None;
+        for j in 0..M {
+            let cond = j == i
+                && e >= ISOLATE_SHARE * self.s_rr
+                && e >= ISOLATE_MARGIN * second
+                && k >= ISOLATE_LOSS;
+            self.held[j] = if cond { self.held[j] + dt } else { 0.0 };
+            if self.held[j] >= PERSIST {
+                isolate = Some(j);
             }
-            self.lost[i] = lost;
-            let mut stuck = false;
-            let mut thrust = 0.0;
-            if lost {
-                let bi = self.b.column(i);
-                let w = self.scale.map(|s| 1.0 / (s * s));
-                let dd = self.d - self.d_iso.column(i);
-                let num: f64 = (0..N).map(|j| bi[j] * w[j] * dd[j]).sum();
-                let den: f64 = (0..N).map(|j| bi[j] * w[j] * bi[j]).sum();
-                thrust = num / den.max(1e-300) / theta_ref;
-                stuck = thrust.abs() > STUCK_FRACTION * self.u_ref[i];
-            }
-            self.estimate.effectiveness[i] = eff;
-            self.estimate.stuck[i] = stuck;
-            self.estimate.stuck_thrust[i] = if stuck { thrust } else { 0.0 };
+        }
+        if let Some(j) = isolate {
+            let k = k.min(1.0);
+            // v is in the units of ψ's thrust (N), scaled by f through ψ
+            let thrust = v;
+            let stuck = k > 0.8 && thrust.abs() > STUCK_FRACTION * self.u_ref[j];
+            self.latched[j] = true;
+            self.track[j] = if stuck { thrust } else { 0.0 };
+            self.estimate.effectiveness[j] = if stuck { 0.0 } else { 1.0 - k };
+            self.estimate.stuck[j] = stuck;
+            self.estimate.stuck_thrust[j] = if stuck { thrust } else { 0.0 };
+            // fresh hypotheses on top of the new belief, after the transient that the
+            // reconfiguration itself causes
+            self.quiet_until = t1 + REFRACTORY;
+            // fresh hypotheses on top of the new belief
+            self.hyp = [[0.0; 5]; M];
+            self.s_rr = 0.0;
+            self.held = [0.0; M];
         }
     }
 }
