@@ -117,7 +117,8 @@ def test_commanded_thrust_respects_eq22(name):
 
 
 def test_literal_variant_diverges_with_a_clear_status():
-    """SPEC §5: Eq. 19c/20d read literally diverge on ellipse case 2 with eps1 = 0.1/0.05."""
+    """Eq. 19c/20d read literally diverge on ellipse case 2 with eps1 = 0.1/0.05
+    (docs/divergence.md)."""
     sc = auvftc.paper_scenario("ellipse-case2-small")
     lit = auvftc.simulate(sc.replace(controller=sc.controller.replace(
         fault_compensation="literal")))
@@ -146,7 +147,8 @@ def test_true_model_as_nominal_no_current_no_limits():
 
 
 def test_fault_compensation_is_needed():
-    """Without the fault term yaw leaves its region under the thruster-1 fault (SPEC §5)."""
+    """Without the fault term yaw leaves its region under the thruster-1 fault
+    (docs/divergence.md)."""
     sc = auvftc.paper_scenario("ellipse-case2")
     off = auvftc.simulate(sc.replace(controller=sc.controller.replace(fault_compensation="off")),
                           log=False)

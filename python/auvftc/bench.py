@@ -9,8 +9,9 @@
 (d) peak resident memory (``getrusage`` maxrss) before and after a large batch, to show that
     it stays flat in the number of runs.
 
-Every figure is the median of repeats. Targets (SPEC section 7): closed loop >= 200x the numpy
-reference and >= 500 000 steps/s on one core; Monte Carlo scaling >= 1.8x on 2 cores.
+Every figure is the median of repeats. Targets (docs/model.md, "Performance targets"): closed
+loop >= 200x the numpy reference and >= 500 000 steps/s on one core; Monte Carlo scaling >= 1.8x
+on 2 cores.
 """
 
 from __future__ import annotations

@@ -379,7 +379,7 @@ class Fossen6:
 
 
 def odin() -> dict[str, Any]:
-    """ODIN-like sphere parameters (SPEC section 3): plain Python lists/floats, SI units."""
+    """ODIN-like sphere parameters (docs/model.md): plain Python lists/floats, SI units."""
     m = 125.0
     r = 0.31
     rho = 1025.0
@@ -468,7 +468,7 @@ class Yaw1:
 
 
 def beaver2() -> dict[str, float]:
-    """Beaver 2 yaw parameters (SPEC section 3)."""
+    """Beaver 2 yaw parameters (Eq. 28; docs/model.md)."""
     return {"inertia": 22.0753, "d_lin": 4.4458, "d_quad": 15.4308, "restoring": 0.5828}
 
 

@@ -552,7 +552,7 @@ def _differences(entries: Sequence[dict[str, Any]]) -> str:
     why.append(
         "The angles are where the plants differ. The paper takes ODIN's parameters from "
         "Podder and Sarkar (2001), which we do not have; we use the ODIN-like sphere of "
-        "SPEC.md §3, whose centre of gravity is 0.05 m below the origin: its restoring "
+        "docs/model.md, whose centre of gravity is 0.05 m below the origin: its restoring "
         "moment (W·z_g ≈ 61 N·m/rad, of which the 70 % nominal model cancels 70 %) and the "
         "rigid-body coupling m·z_g between surge/sway acceleration and roll/pitch act on every "
         "turn of the trajectory and in the current, and the thruster-1 fault of cases 2–3 "
@@ -601,7 +601,7 @@ def _differences(entries: Sequence[dict[str, Any]]) -> str:
                 "inside the region; the fix's direction ψ(z2) is zero inside ε2 and adds "
                 "none. With r_g = 0.05 m the CG offset keeps disturbing roll and pitch in "
                 "either variant. The literal form is also the one that can diverge (next "
-                "section; SPEC.md §5 traces it to u2 and Eq. 20d).")
+                "section; docs/divergence.md traces it to u2 and Eq. 20d).")
     why.append(
         "Shrinking the region shrinks these errors with it (last diagnostic): they are the "
         "freedom the region gives the controller, not a failure to hold it.")
@@ -725,7 +725,7 @@ def _literal_vs_fix(entries: Sequence[dict[str, Any]]) -> str:
     return (
         "The fault-compensation term u2 (Eq. 19c) and its adaptive law (Eq. 20d) as printed "
         "scale ρ̂3 by the norm of the whole 6-D wrench (newtons and newton-metres mixed) and "
-        "can diverge (SPEC.md §5); the default is the documented fix `applied_bound` "
+        "can diverge (docs/divergence.md); the default is the documented fix `applied_bound` "
         "(`Backstepping.fault_compensation`). Both are run; a diverged run stops with the time "
         "and the quantity that left its range.\n\n"
         + _md_table(["run", "fix: status", "fix: quantity", "fix: in region",
@@ -859,7 +859,7 @@ def _constraints(entries: Sequence[dict[str, Any]]) -> str:
             f"{100 * worst[0]:.2f} % of the steps, in `{worst[1]}`; a diverging run leaves "
             "the window at almost every step before it stops. For ODIN B⁺B ≠ I (8 "
             "thrusters, 6 DOF), so re-evaluating the law after the Eq. 24 shift does not "
-            "give exactly clip(u*) (SPEC.md §5), and the Eq. 24 shift is fed through the "
+            "give exactly clip(u*) (docs/model.md), and the Eq. 24 shift is fed through the "
             "reference model, whose state is what moves. "
             "The delivered thrust never exceeds the limits — the thrusters saturate "
             "physically — but the paper's claim that the controller's own output satisfies "
@@ -950,7 +950,7 @@ def report_md(entries: Sequence[dict[str, Any]], fig_paths: Sequence[Path], out:
         "is read from the runs in `results.json`."),
         "",
         ("What differs from the paper before any run: ODIN's parameters (Podder and Sarkar "
-        "2001) are not available, so the ODIN runs use the ODIN-like sphere of SPEC.md §3 "
+        "2001) are not available, so the ODIN runs use the ODIN-like sphere of docs/model.md "
         "(m = 125 kg, r = 0.31 m, B = W + 10 N, r_g = [0, 0, 0.05] m) with the paper's "
         "thruster matrix; the controller's nominal model is 70 % of the true one; the current "
         "(Eq. 25) is one seeded realisation; Beaver 2's pool experiments are simulated. The "

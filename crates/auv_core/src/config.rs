@@ -118,7 +118,8 @@ pub struct ScenarioConfig {
     /// RK4 steps of the plant per control interval.
     #[serde(default = "d_one")]
     pub substeps: usize,
-    /// Nominal model = `uncertainty` × true model (SPEC §4: 0.7).
+    /// Nominal model = `uncertainty` × true model (0.7: the paper's 30 % uncertainty, see
+    /// docs/model.md).
     #[serde(default = "d_unc")]
     pub uncertainty: f64,
     /// Seed of the random streams (current, noise).

@@ -33,7 +33,7 @@ pub trait Vehicle<const N: usize>: Clone + Send + Sync {
     /// Body-frame current velocity ν_c from an earth-frame (NED) linear current `vc_earth` (m/s).
     fn current_body(&self, eta: &SVector<f64, N>, vc_earth: &Vector3<f64>) -> SVector<f64, N>;
     /// A copy whose every inertial, damping and restoring parameter is multiplied by `factor`
-    /// (the controller's nominal model, SPEC §4).
+    /// (the controller's nominal model, docs/model.md).
     fn scaled(&self, factor: f64) -> Result<Self>;
     /// ν̇ = M⁻¹ (τ − C_RB(ν)ν − C_A(ν_r)ν_r − D(ν_r)ν_r − g(η)), ν_r = ν − ν_c (Eq. 1).
     fn nu_dot(
@@ -98,7 +98,7 @@ pub struct Fossen6Params {
 }
 
 impl Fossen6Params {
-    /// The ODIN-like sphere of SPEC §3 (ODIN's published size and mass; Podder and Sarkar's
+    /// The ODIN-like sphere of docs/model.md (ODIN's published size and mass; Podder and Sarkar's
     /// table is not available): m = 125 kg, r = 0.31 m, ρ = 1025 kg/m³, B = W + 10 N.
     pub fn odin() -> Self {
         let (m, r, rho) = (125.0_f64, 0.31_f64, 1025.0_f64);

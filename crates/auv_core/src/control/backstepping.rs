@@ -89,7 +89,7 @@ pub struct BacksteppingSettings {
 }
 
 impl BacksteppingSettings {
-    /// The paper's ODIN gains (§5.1, with the lost ε1 entry restored, SPEC §5).
+    /// The paper's ODIN gains (§5.1, with the ε1 entry lost in print restored; docs/model.md).
     pub fn odin() -> Self {
         let g = vec![0.5, 0.5, 0.5, 0.05, 0.05, 0.05];
         BacksteppingSettings {
