@@ -159,3 +159,30 @@ def test_motion_estimator_no_false_alarm_and_isolates_a_stuck_vertical_thruster(
     assert np.delete(r.k_hat[-1], 5).max() < 0.3
     assert r.stuck_hat[-1, 5] > 20.0
     assert r.summary["z1_recovered"]
+
+
+def test_ftc_sweep_counts_and_writes_its_table(tmp_path):
+    from auvftc.cli import main
+    from auvftc.ftc_sweep import KINDS, sweep
+
+    oracle = "constrained + ORACLE (true faults, upper bound)"
+    res = sweep(1, seed=3, configs=[oracle], progress=False)
+    assert len(res.cells) == 8 * len(KINDS)
+    assert all(c["runs"] == 1 and c["success"] + c["diverged"] <= 1 for c in res.cells.values())
+    assert res.rate(oracle, range(8)) >= 0.95 and res.max_u_cmd(oracle) < 1e6
+    assert main(["ftc-sweep", "--runs", "1", "--out", str(tmp_path), "--config", oracle]) == 0
+    for f in ("ftc_sweep.md", "ftc_sweep.json", "ftc_sweep.png"):
+        assert (tmp_path / f).stat().st_size > 0
+
+
+def test_monte_carlo_disperses_over_the_pipeline(case1):
+    from auvftc.montecarlo import Choice
+
+    sc = case1.replace(t_final=15.0)
+    mc = auvftc.monte_carlo(sc, [Choice("allocation", [{"kind": "paper"}, {"kind": "constrained"}]),
+                                 Choice("fault_estimation", [{"kind": "none"},
+                                                             {"kind": "thruster_feedback"}])],
+                            n_runs=6, seed=1, progress=False)
+    assert mc.counts["finished"] == 6
+    picks = mc["samples"]
+    assert set(picks[:, 0]) == {0.0, 1.0} and set(picks[:, 1]) <= {0.0, 1.0}

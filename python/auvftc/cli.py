@@ -1,5 +1,8 @@
-"""The ``auvftc`` command line: ``auvftc reproduce``, ``auvftc simulate``, ``auvftc montecarlo``,
-``auvftc bench``. Each subcommand lives in its own module; this file only dispatches."""
+"""auvftc: fault-tolerant control and simulation of autonomous underwater vehicles.
+
+Run ``auvftc COMMAND --help`` for the options of a command."""
+
+# Each subcommand lives in its own module; this file only dispatches.
 
 from __future__ import annotations
 
@@ -15,6 +18,8 @@ SUBCOMMANDS = {
     "simulate": ("auvftc.simulate_cli", "run one scenario (paper name or TOML file), save .npz "
                                         "and a figure"),
     "montecarlo": ("auvftc.montecarlo", "randomized fault/current study of a scenario"),
+    "ftc-sweep": ("auvftc.ftc_sweep", "single-fault sweep: every thruster x fault kind, for each "
+                                      "fault estimation x allocation configuration"),
     "bench": ("auvftc.bench", "benchmarks: Rust core vs the numpy reference, steps/s"),
 }
 

@@ -1,0 +1,104 @@
+"""Studies of docs/ftc.md beside the single-fault sweep (which is ``auvftc ftc-sweep``):
+
+    python docs/ftc_studies.py detection [runs]   # false alarms and isolation times
+    python docs/ftc_studies.py double [runs]      # rank-preserving double total failures
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+import auvftc
+from auvftc import TotalFailure
+from auvftc.ftc_sweep import CONFIGS
+
+
+def double(runs_per_pair: int = 3, seed: int = 13):
+    """Rank-preserving double total failures: ODIN keeps rank 6 only when one horizontal
+    (1-4) and one vertical (5-8) thruster fail, 16 pairs; the second 0-20 s after the first."""
+    base = auvftc.paper_scenario("ellipse-case1").robust().replace(t_final=140.0)
+    out = {}
+    for cname, cfg in CONFIGS.items():
+        if cfg.get("allocation") == "paper" or cfg.get("fault_estimation") == "none":
+            continue
+        rng = np.random.default_rng(seed)
+        ok = div = n = 0
+        for h in range(4):
+            for v in range(4, 8):
+                for _ in range(runs_per_pair):
+                    t1 = float(rng.uniform(10, 70))
+                    t2 = t1 + float(rng.uniform(0, 20))
+                    first, second = (h, v) if rng.uniform() < 0.5 else (v, h)
+                    # recovery window from the second onset: (t2 - t1) + 15 s after the first
+                    sc = base.replace(uncertainty=float(rng.uniform(0.5, 1.0)),
+                                      seed=int(rng.integers(0, 2**31)),
+                                      recovery_window=t2 - t1 + 15.0, **cfg)
+                    sc = sc.with_fault(first, TotalFailure(onset=t1)).with_fault(
+                        second, TotalFailure(onset=t2))
+                    r = auvftc.simulate(sc, log=False)
+                    sm = r.summary
+                    ok += bool(r.finished and sm["z1_recovered"] and sm["e_recovered"])
+                    div += r.status == "diverged"
+                    n += 1
+        out[cname] = (ok, div, n)
+    return out
+
+
+def longest_run(mask: np.ndarray) -> int:
+    """Length of the longest run of True in a 1-D boolean array."""
+    best = run = 0
+    for v in mask:
+        run = run + 1 if v else 0
+        best = max(best, run)
+    return best
+
+
+def detection(n: int = 200, seed: int = 5):
+    """False alarms on fault-free runs and isolation times of total failures, per estimator:
+    a false alarm is k_hat > 0.3 on some thruster for over 1 s; isolation is k_hat > 0.8."""
+    base = auvftc.paper_scenario("ellipse-case1").robust().replace(t_final=120.0)
+    out = {}
+    for est in ("thruster_feedback", "motion"):
+        rng = np.random.default_rng(seed)
+        fa, iso = 0, []
+        for _ in range(n):
+            unc, s_run = float(rng.uniform(0.5, 1.0)), int(rng.integers(0, 2**31))
+            sc = base.replace(uncertainty=unc, seed=s_run, fault_estimation=est)
+            r = auvftc.simulate(sc)
+            if any(longest_run(r.k_hat[:, j] > 0.3) > 100 for j in range(8)):
+                fa += 1
+            th, onset = int(rng.integers(0, 8)), float(rng.uniform(10, 90))
+            r = auvftc.simulate(sc.with_fault(th, TotalFailure(onset=onset)))
+            k = int(np.searchsorted(r.t, onset))
+            hit = np.where(r.k_hat[k:, th] > 0.8)[0]
+            iso.append(hit[0] * sc.dt if len(hit) else np.inf)
+        out[est] = (fa / n, np.array(iso))
+    return out
+
+
+def detection_table(out) -> str:
+    lines = ["| estimator | fault-free runs with a false alarm | isolation of a total failure: "
+             "median / p95 / never |", "|---|---|---|"]
+    for est, (fa, iso) in out.items():
+        fin = iso[np.isfinite(iso)]
+        lines.append(f"| {est} | {100 * fa:.1f} % | {np.median(fin):.2f} s / "
+                     f"{np.percentile(fin, 95):.2f} s / {np.count_nonzero(~np.isfinite(iso))} "
+                     f"of {len(iso)} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == "double":
+        n = int(sys.argv[2]) if len(sys.argv) > 2 else 3
+        print("| configuration | success | diverged | runs |\n|---|---|---|---|")
+        for cname, (ok, div, m) in double(n).items():
+            print(f"| {cname} | {100 * ok / m:.1f} % | {100 * div / m:.1f} % | {m} |")
+        return
+    n = int(sys.argv[2]) if len(sys.argv) > 2 else 200
+    print(detection_table(detection(n)))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,211 @@
+"""``auvftc ftc-sweep``: the single-fault sweep of ``docs/ftc.md``.
+
+Every thruster x fault kind {total failure, stuck at 0, stuck at +-25 % of its limit, constant
+loss 0.5-0.95}, with the onset uniform in 10-90 s, the model factor uniform in 0.5-1.0 and the
+paper's current, for each estimation x allocation configuration. Each (configuration, thruster,
+kind) cell is one Monte Carlo study on the Rust engine (all cores). Success = finished, and
+z1 = eta - eta_R and e = eta - eta_d inside the region at every step from onset + the recovery
+window (15 s) to the end.
+
+    auvftc ftc-sweep --runs 50 --out sweep        # 50 runs per cell: 2,000 per configuration
+
+writes ``sweep/ftc_sweep.md`` (the table), ``sweep/ftc_sweep.json`` (every count) and
+``sweep/ftc_sweep.png`` (the heat map), and prints the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import _atomic
+from .faults import ConstantLoss, FaultProfile, Stuck, TotalFailure
+from .montecarlo import Uniform, monte_carlo
+from .paper import paper_scenario
+from .scenario import Scenario
+
+#: Estimation x allocation configurations (the ORACLE knows the true faults: an upper bound).
+CONFIGS: Dict[str, Dict[str, Any]] = {
+    "paper + none (the paper)": {"allocation": "paper", "fault_estimation": "none",
+                                 "guidance": "paper"},
+    "constrained + none": {"allocation": "constrained", "fault_estimation": "none"},
+    "constrained + motion": {"allocation": "constrained", "fault_estimation": "motion"},
+    "constrained + thruster_feedback": {"allocation": "constrained",
+                                        "fault_estimation": "thruster_feedback"},
+    "constrained + ORACLE (true faults, upper bound)": {"allocation": "constrained",
+                                                       "fault_estimation": "oracle"},
+}
+
+#: Fault kinds: name -> (profile at onset 0, extra dispersions on the thruster's profile).
+KINDS: Tuple[str, ...] = ("total", "stuck 0", "stuck +25%", "stuck -25%", "loss 0.5-0.95")
+
+
+def _kind(name: str, limit: float) -> Tuple[FaultProfile, List[Tuple[str, float, float]]]:
+    if name == "total":
+        return TotalFailure(onset=0.0), []
+    if name == "stuck 0":
+        return Stuck(onset=0.0, value=0.0), []
+    if name == "stuck +25%":
+        return Stuck(onset=0.0, value=0.25 * limit), []
+    if name == "stuck -25%":
+        return Stuck(onset=0.0, value=-0.25 * limit), []
+    if name == "loss 0.5-0.95":
+        return ConstantLoss(onset=0.0, k_loss=0.5), [("k", 0.5, 0.95)]
+    raise ValueError(name)
+
+
+@dataclass
+class SweepResult:
+    """Counts per (configuration, thruster, kind): runs, successes, divergences (numerical and
+    physical), and the largest |u_cmd| (N)."""
+
+    runs_per_cell: int
+    seed: int
+    cells: Dict[Tuple[str, int, str], Dict[str, float]] = field(default_factory=dict)
+
+    def rate(self, config: str, thrusters: Sequence[int], kind: Optional[str] = None,
+             what: str = "success") -> float:
+        """Share of runs with `what` ("success", "diverged") over the given thrusters (and
+        kind, or all kinds)."""
+        kinds = KINDS if kind is None else (kind,)
+        n = sum(self.cells[(config, t, k)]["runs"] for t in thrusters for k in kinds)
+        x = sum(self.cells[(config, t, k)][what] for t in thrusters for k in kinds)
+        return x / n if n else math.nan
+
+    def max_u_cmd(self, config: str) -> float:
+        return max(c["max_u_cmd"] for (cf, _, _), c in self.cells.items() if cf == config)
+
+    @property
+    def configs(self) -> List[str]:
+        return list(dict.fromkeys(k[0] for k in self.cells))
+
+    def to_markdown(self, groups: Sequence[Tuple[str, Sequence[int]]] = (
+            ("1-4", range(0, 4)), ("5-8", range(4, 8)))) -> str:
+        lines = ["| configuration | thrusters | " + " | ".join(KINDS) + " | all |",
+                 "|---|---|" + "---|" * (len(KINDS) + 1)]
+        for c in self.configs:
+            for label, ths in groups:
+                cells = [f"{100 * self.rate(c, ths, k):.0f} % / "
+                         f"{100 * self.rate(c, ths, k, 'diverged'):.0f} %" for k in KINDS]
+                cells.append(f"{100 * self.rate(c, ths):.1f} % / "
+                             f"{100 * self.rate(c, ths, None, 'diverged'):.1f} %")
+                lines.append(f"| {c} | {label} | " + " | ".join(cells) + " |")
+        lines.append("")
+        lines.append(f"Each cell: success / diverged; {self.runs_per_cell} runs per thruster and "
+                     f"kind ({self.runs_per_cell * 8 * len(KINDS)} per configuration). Largest "
+                     "|u_cmd| per configuration: " + "; ".join(
+                         f"{c}: {self.max_u_cmd(c):.3g} N" for c in self.configs) + ".")
+        return "\n".join(lines)
+
+    def to_json(self) -> str:
+        return json.dumps({"runs_per_cell": self.runs_per_cell, "seed": self.seed,
+                           "cells": [{"config": c, "thruster": t, "kind": k, **v}
+                                     for (c, t, k), v in self.cells.items()]}, indent=1)
+
+    def heatmap(self, path: Path) -> Path:
+        """Success rate per thruster (rows) and kind (columns), a panel per configuration."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        cfgs = self.configs
+        fig, axes = plt.subplots(1, len(cfgs), figsize=(3.2 * len(cfgs), 4.2), sharey=True,
+                                 constrained_layout=True, squeeze=False)
+        im = None
+        for ax, c in zip(axes[0], cfgs):
+            grid = np.array([[self.rate(c, [t], k) for k in KINDS] for t in range(8)])
+            im = ax.imshow(100 * grid, vmin=0, vmax=100, cmap="RdYlGn", aspect="auto")
+            for t in range(8):
+                for j in range(len(KINDS)):
+                    ax.text(j, t, f"{100 * grid[t, j]:.0f}", ha="center", va="center",
+                            fontsize=7)
+            ax.set_xticks(range(len(KINDS)), KINDS, rotation=60, fontsize=7)
+            ax.set_title(c.replace(" (", "\n("), fontsize=8)
+        axes[0][0].set_yticks(range(8), [f"thruster {i + 1}" for i in range(8)], fontsize=7)
+        fig.colorbar(im, ax=axes[0].tolist(),
+                     label="success (%): z1 and e in region from onset + 15 s")
+        _atomic.write_with(Path(path), lambda f: fig.savefig(f, format="png", dpi=110))
+        plt.close(fig)
+        return Path(path)
+
+
+def sweep(runs_per_cell: int = 50, seed: int = 11, base: Optional[Scenario] = None,
+          configs: Optional[Sequence[str]] = None, progress: bool = True,
+          threads: Optional[int] = None) -> SweepResult:
+    """Run the sweep. `base`: the scenario (default ``ellipse-case1`` with the robust guidance,
+    120 s so that a fault at 90 s has its 15 s recovery window); `configs`: names of
+    ``CONFIGS`` (default all)."""
+    if int(runs_per_cell) < 1:
+        from . import _core
+
+        raise _core.ParameterError(
+            f"invalid parameter `runs_per_cell` = {runs_per_cell}: expected an integer >= 1")
+    base = base if base is not None else (
+        paper_scenario("ellipse-case1").robust().replace(t_final=120.0))
+    names = list(configs) if configs is not None else list(CONFIGS)
+    limit = float(min(max(abs(a), b) for a, b in zip(base.thrusters.u_min,
+                                                      base.thrusters.u_max)))
+    out = SweepResult(int(runs_per_cell), int(seed))
+    total = len(names) * 8 * len(KINDS)
+    done = 0
+    for ci, cname in enumerate(names):
+        cfg = CONFIGS[cname]
+        for th in range(base.n_thrusters):
+            for ki, kind in enumerate(KINDS):
+                prof, extra = _kind(kind, limit)
+                sc = base.replace(**cfg).with_fault(th, prof)
+                disp = [Uniform("uncertainty", 0.5, 1.0), Uniform("seed", 0, 2**31 - 1),
+                        Uniform(f"faults[{th}].onset", 10.0, 90.0)]
+                disp += [Uniform(f"faults[{th}].{p}", lo, hi) for p, lo, hi in extra]
+                cell_seed = int(seed) * 1_000_003 + (ci * 8 + th) * len(KINDS) + ki
+                mc = monte_carlo(sc, disp, n_runs=int(runs_per_cell), seed=cell_seed,
+                                 progress=False, threads=threads)
+                ok = (mc["status"] == "finished") & mc["z1_recovered"] & mc["e_recovered"]
+                out.cells[(cname, th, kind)] = {
+                    "runs": int(runs_per_cell), "success": int(np.count_nonzero(ok)),
+                    "diverged": int(np.count_nonzero(mc["status"] == "diverged")),
+                    "numerical": int(np.count_nonzero(mc["diverged_kind"] == "numerical")),
+                    "physical": int(np.count_nonzero(mc["diverged_kind"] == "physical")),
+                    "max_u_cmd": float(np.nanmax(mc["max_abs_u_cmd"])),
+                }
+                done += 1
+                if progress:
+                    print(f"\rftc-sweep {done}/{total} cells", end="", file=sys.stderr,
+                          flush=True)
+    if progress:
+        print(file=sys.stderr)
+    return out
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--runs", type=int, default=50,
+                   help="runs per thruster and fault kind (default 50: 2,000 per "
+                        "configuration)")
+    p.add_argument("--seed", type=int, default=11, help="the study's seed (default 11)")
+    p.add_argument("--out", default="ftc-sweep", help="output folder (default ftc-sweep)")
+    p.add_argument("--config", action="append", choices=list(CONFIGS), default=None,
+                   help="a configuration to run (repeatable; default: all)")
+
+
+def run(args: argparse.Namespace) -> int:
+    res = sweep(args.runs, args.seed, configs=args.config)
+    out = Path(args.out)
+    md = res.to_markdown()
+    _atomic.write_text(out / "ftc_sweep.md", md + "\n")
+    _atomic.write_text(out / "ftc_sweep.json", res.to_json() + "\n")
+    res.heatmap(out / "ftc_sweep.png")
+    print(md)
+    print(f"saved {out / 'ftc_sweep.md'}, {out / 'ftc_sweep.json'}, {out / 'ftc_sweep.png'}",
+          file=sys.stderr)
+    return 0
+
+
+__all__ = ["CONFIGS", "KINDS", "SweepResult", "add_arguments", "run", "sweep"]
