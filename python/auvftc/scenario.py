@@ -85,7 +85,7 @@ def _beaver(key: str) -> Any:
 
 @dataclass(frozen=True)
 class Fossen6Vehicle(_Data):
-    """6-DOF vehicle in Fossen's form (Eq. 1). Defaults: the ODIN-like sphere of SPEC §3.
+    """6-DOF vehicle in Fossen's form (Eq. 1). Defaults: the ODIN-like sphere of docs/model.md.
 
     mass (kg); r_g, r_b (m, body frame, w.r.t. the origin CO); inertia I_o about CO (kg m^2,
     3x3); added_mass M_A (6x6); d_lin, d_quad (D(nu_r) = diag(d_lin + d_quad |nu_r|));
