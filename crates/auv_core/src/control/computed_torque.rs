@@ -133,11 +133,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V>
         let tau = self.nominal.mass() * (j_inv * (a - j_dot_nu)) + self.nominal.forces(eta, nu, nu);
         let (lo, hi) = self.thrusters.limits.window(u_prev, self.dt);
         let al = alloc.allocate(&tau, &lo, &hi);
-        out.u_star = al.u_star;
-        out.u = al.u;
-        out.tau = tau;
-        out.unattainable = al.unattainable;
-        out.degraded = al.degraded;
+        out.set_allocation(&tau, &al);
         out.z1 = e;
         out.z2 = e_dot;
         out.alpha = self.reference.eta_r_dot;

@@ -10,7 +10,7 @@ pub mod backstepping;
 pub mod computed_torque;
 pub mod rpf;
 
-use crate::allocation::Allocation;
+use crate::allocation::{Allocation, AllocationOutput};
 use crate::error::Result;
 use crate::guidance::reference::Desired;
 use crate::vehicle::Vehicle;
@@ -65,6 +65,18 @@ impl<const N: usize, const M: usize> Default for ControlOutput<N, M> {
             unattainable: SVector::zeros(),
             degraded: false,
         }
+    }
+}
+
+impl<const N: usize, const M: usize> ControlOutput<N, M> {
+    /// Record the demanded wrench `tau` and what the allocator made of it.
+    #[inline]
+    pub fn set_allocation(&mut self, tau: &SVector<f64, N>, al: &AllocationOutput<N, M>) {
+        self.u_star = al.u_star;
+        self.u = al.u;
+        self.tau = *tau;
+        self.unattainable = al.unattainable;
+        self.degraded = al.degraded;
     }
 }
 

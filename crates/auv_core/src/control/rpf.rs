@@ -229,11 +229,7 @@ impl<const M: usize, V: Vehicle<6>> Controller<6, M, V> for Rpf<M, V> {
         let tau = -self.kv.component_mul(&s) - j.transpose() * xi + y * self.theta_hat;
         let (lo, hi) = self.thrusters.limits.window(u_prev, self.dt);
         let al = alloc.allocate(&tau, &lo, &hi);
-        out.u_star = al.u_star;
-        out.u = al.u;
-        out.tau = tau;
-        out.unattainable = al.unattainable;
-        out.degraded = al.degraded;
+        out.set_allocation(&tau, &al);
         out.z1 = de;
         out.z2 = s;
         out.alpha = eta_r_dot;
