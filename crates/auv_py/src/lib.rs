@@ -1,8 +1,8 @@
 //! Python bindings of `auv_core`, imported as `auvftc._core`. Thin: scenarios arrive as JSON
 //! (built by the Python layer), arrays as numpy arrays; results leave as dicts of numpy arrays.
 //! The GIL is released around every long call, Ctrl-C is polled from the running loop, every
-//! core error becomes a Python exception naming the parameter, and a Rust panic becomes
-//! `auvftc.InternalError` instead of crossing the boundary.
+//! core error becomes a Python exception naming the parameter (one conversion: [`PyAuvError`]),
+//! and a Rust panic becomes `auvftc.InternalError` instead of crossing the boundary.
 
 use auv_core::config::{self, ScenarioConfig};
 use auv_core::sim::{Log, Status, Summary};
@@ -50,31 +50,76 @@ create_exception!(
     "A bug in auvftc's core (a Rust panic), reported instead of aborting."
 );
 
-pub(crate) fn to_py(e: AuvError) -> PyErr {
-    let msg = e.to_string();
-    match e {
-        AuvError::InvalidParameter { .. } => ParameterError::new_err(msg),
-        AuvError::Parse(_) => ScenarioError::new_err(msg),
-        AuvError::Singular { .. } => SingularityError::new_err(msg),
-        AuvError::Unsupported(_) => UnsupportedError::new_err(msg),
+/// The binding's one error type (as polars' `PyPolarsErr`): a core error, converted to its
+/// Python exception class in one place (`From<PyAuvError> for PyErr`), or an error that is
+/// already a Python exception. A newtype because the orphan rule forbids
+/// `impl From<AuvError> for PyErr` here; with it every binding function returns
+/// [`BindResult`] and uses `?` on core and Python results alike.
+#[derive(Debug)]
+pub(crate) enum PyAuvError {
+    /// An error of the core: `ParameterError`, `ScenarioError`, `SingularityError` or
+    /// `UnsupportedError`, with the core's message.
+    Core(AuvError),
+    /// A Python exception (from pyo3, numpy, a callback, or raised by the binding itself).
+    Py(PyErr),
+}
+
+/// Result of the binding's functions.
+pub(crate) type BindResult<T> = Result<T, PyAuvError>;
+
+impl From<AuvError> for PyAuvError {
+    fn from(e: AuvError) -> Self {
+        PyAuvError::Core(e)
     }
 }
 
-/// Run `f` catching panics: a panic becomes `InternalError`.
-pub(crate) fn guarded<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
-    match catch_unwind(AssertUnwindSafe(f)) {
-        Ok(r) => r,
-        Err(p) => {
-            let what = auv_core::error::panic_message(p.as_ref());
-            Err(InternalError::new_err(format!(
-                "internal error in auvftc core: {what}"
-            )))
+impl From<PyErr> for PyAuvError {
+    fn from(e: PyErr) -> Self {
+        PyAuvError::Py(e)
+    }
+}
+
+impl From<numpy::AsSliceError> for PyAuvError {
+    fn from(e: numpy::AsSliceError) -> Self {
+        PyAuvError::Py(e.into())
+    }
+}
+
+impl From<PyAuvError> for PyErr {
+    fn from(e: PyAuvError) -> PyErr {
+        match e {
+            PyAuvError::Py(e) => e,
+            PyAuvError::Core(e) => {
+                let msg = e.to_string();
+                match e {
+                    AuvError::InvalidParameter { .. } => ParameterError::new_err(msg),
+                    AuvError::Parse(_) => ScenarioError::new_err(msg),
+                    AuvError::Singular { .. } => SingularityError::new_err(msg),
+                    AuvError::Unsupported(_) => UnsupportedError::new_err(msg),
+                }
+            }
         }
     }
 }
 
-fn parse(json: &str) -> PyResult<ScenarioConfig> {
-    config::parse_scenario(json).map_err(to_py)
+/// The `InternalError` of a caught panic payload.
+pub(crate) fn panic_error(p: &(dyn std::any::Any + Send)) -> PyAuvError {
+    let what = auv_core::error::panic_message(p);
+    PyAuvError::Py(InternalError::new_err(format!(
+        "internal error in auvftc core: {what}"
+    )))
+}
+
+/// Run `f` catching panics: a panic becomes `InternalError`.
+pub(crate) fn guarded<T, E: Into<PyAuvError>>(f: impl FnOnce() -> Result<T, E>) -> BindResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r.map_err(Into::into),
+        Err(p) => Err(panic_error(p.as_ref())),
+    }
+}
+
+fn parse(json: &str) -> BindResult<ScenarioConfig> {
+    Ok(config::parse_scenario(json)?)
 }
 
 pub(crate) fn status_dict<'py>(py: Python<'py>, s: &Status) -> PyResult<Bound<'py, PyDict>> {
@@ -178,18 +223,17 @@ fn simulate<'py>(
     py: Python<'py>,
     scenario_json: &str,
     log: bool,
-) -> PyResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
+) -> BindResult<(Bound<'py, PyDict>, Option<Bound<'py, PyDict>>)> {
     let cfg = parse(scenario_json)?;
     let n = cfg.vehicle.dof();
     let poll = SignalPoll::new();
-    let res =
-        py.detach(|| guarded(|| config::run_scenario(&cfg, log, &|| poll.poll()).map_err(to_py)));
-    let (summary, lg) = res?;
+    let (summary, lg) =
+        py.detach(|| guarded(|| config::run_scenario(&cfg, log, &|| poll.poll())))?;
     if let Some(e) = poll.take() {
-        return Err(e);
+        return Err(e.into());
     }
     if matches!(summary.status, Status::Interrupted { .. }) {
-        return Err(PyKeyboardInterrupt::new_err("simulation interrupted"));
+        return Err(PyKeyboardInterrupt::new_err("simulation interrupted").into());
     }
     let lg = match lg {
         Some(l) => Some(log_dict(py, l, n)?),
@@ -200,9 +244,9 @@ fn simulate<'py>(
 
 /// validate_scenario(scenario_json) -> (n_dof, n_thrusters): raise if the scenario is invalid.
 #[pyfunction]
-fn validate_scenario(py: Python<'_>, scenario_json: &str) -> PyResult<(usize, usize)> {
+fn validate_scenario(py: Python<'_>, scenario_json: &str) -> BindResult<(usize, usize)> {
     let cfg = parse(scenario_json)?;
-    py.detach(|| guarded(|| config::build(&cfg).map(|s| s.dims()).map_err(to_py)))
+    py.detach(|| guarded(|| config::build(&cfg).map(|s| s.dims())))
 }
 
 /// open_loop(config_json, u_cmd: (steps, thrusters) array) -> dict of arrays
@@ -213,17 +257,16 @@ fn open_loop<'py>(
     py: Python<'py>,
     config_json: &str,
     u_cmd: PyReadonlyArray2<'py, f64>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = config::parse_open_loop(config_json).map_err(to_py)?;
+) -> BindResult<Bound<'py, PyDict>> {
+    let cfg = config::parse_open_loop(config_json)?;
     let n = cfg.vehicle.dof();
     let m = cfg.thrusters.count();
     let shape = u_cmd.shape().to_vec();
     if shape[1] != m {
-        return Err(ParameterError::new_err(format!("invalid parameter `u_cmd` = an array of shape {shape:?}: expected shape (steps, {m}), one column per thruster")));
+        return Err(ParameterError::new_err(format!("invalid parameter `u_cmd` = an array of shape {shape:?}: expected shape (steps, {m}), one column per thruster")).into());
     }
     let data: Vec<f64> = u_cmd.as_array().iter().cloned().collect();
-    let (lg, xf, st) =
-        py.detach(|| guarded(|| config::run_open_loop(&cfg, &data).map_err(to_py)))?;
+    let (lg, xf, st) = py.detach(|| guarded(|| config::run_open_loop(&cfg, &data)))?;
     let d = log_dict(py, lg, n)?;
     d.set_item("x_final", PyArray1::from_vec(py, xf))?;
     d.set_item("status", status_dict(py, &st)?)?;
@@ -239,7 +282,7 @@ fn plant_derivative<'py>(
     nu: PyReadonlyArray1<'py, f64>,
     tau: PyReadonlyArray1<'py, f64>,
     vc_earth: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
+) -> BindResult<Bound<'py, PyArray1<f64>>> {
     let v: config::VehicleConfig = serde_json::from_str(vehicle_json)
         .map_err(|e| ScenarioError::new_err(format!("could not read vehicle: {e}")))?;
     let vc = vc_earth.as_slice()?;
@@ -247,12 +290,13 @@ fn plant_derivative<'py>(
         return Err(ParameterError::new_err(format!(
             "invalid parameter `vc_earth` = {} values: expected 3 (NED current, m/s)",
             vc.len()
-        )));
+        ))
+        .into());
     }
     let vc = [vc[0], vc[1], vc[2]];
-    let out = guarded(|| {
-        config::plant_derivative(&v, eta.as_slice()?, nu.as_slice()?, tau.as_slice()?, &vc)
-            .map_err(to_py)
+    let out = guarded(|| -> BindResult<Vec<f64>> {
+        let (eta, nu, tau) = (eta.as_slice()?, nu.as_slice()?, tau.as_slice()?);
+        Ok(config::plant_derivative(&v, eta, nu, tau, &vc)?)
     })?;
     Ok(PyArray1::from_vec(py, out))
 }
@@ -267,7 +311,7 @@ fn replay_controller<'py>(
     eta: PyReadonlyArray2<'py, f64>,
     nu: PyReadonlyArray2<'py, f64>,
     u_prev: PyReadonlyArray2<'py, f64>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> BindResult<Bound<'py, PyDict>> {
     let cfg = parse(scenario_json)?;
     let n = cfg.vehicle.dof();
     let flat =
@@ -275,18 +319,18 @@ fn replay_controller<'py>(
     let (tv, ev, nv, uv) = (t.as_array().to_vec(), flat(&eta), flat(&nu), flat(&u_prev));
     let lg = py.detach(|| {
         guarded(|| {
-            let mut s = config::build(&cfg).map_err(to_py)?;
-            s.replay_controller(&tv, &ev, &nv, &uv).map_err(to_py)
+            let mut s = config::build(&cfg)?;
+            s.replay_controller(&tv, &ev, &nv, &uv)
         })
     })?;
-    log_dict(py, lg, n)
+    Ok(log_dict(py, lg, n)?)
 }
 
 /// _panic_for_test(): panics inside the core's guard, so tests can check that a Rust panic
 /// reaches Python as `InternalError` rather than aborting the interpreter.
 #[pyfunction]
-fn _panic_for_test() -> PyResult<()> {
-    guarded(|| -> PyResult<()> { panic!("deliberate panic for the test suite") })
+fn _panic_for_test() -> BindResult<()> {
+    guarded(|| -> BindResult<()> { panic!("deliberate panic for the test suite") })
 }
 
 /// presets_json() -> str: the core's presets (vehicles, thrusters, controller settings).

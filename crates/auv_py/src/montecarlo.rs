@@ -3,7 +3,7 @@
 //! Python's signals (Ctrl-C cancels the batch and raises KeyboardInterrupt) and reports
 //! progress; `monte_carlo_scenario(...)` returns the perturbed scenario of one run.
 
-use crate::{guarded, log_dict, summary_dict, to_py, InternalError};
+use crate::{guarded, log_dict, panic_error, summary_dict, BindResult, InternalError};
 use auv_core::metrics::MetricKind;
 use auv_core::montecarlo::{self as mc, Batch, BatchResult, Control, RunOptions, RunStatus};
 use auv_core::sim::Summary;
@@ -19,16 +19,9 @@ use std::time::Duration;
 /// How often the calling thread polls signals and reports progress.
 const POLL: Duration = Duration::from_millis(100);
 
-fn batch(scenario_json: &str, dispersions_json: &str, seed: u64) -> PyResult<Batch> {
-    let d = mc::parse_dispersions(dispersions_json).map_err(to_py)?;
-    Batch::new(scenario_json, &d, seed).map_err(to_py)
-}
-
-fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".into())
+fn batch(scenario_json: &str, dispersions_json: &str, seed: u64) -> BindResult<Batch> {
+    let d = mc::parse_dispersions(dispersions_json)?;
+    Ok(Batch::new(scenario_json, &d, seed)?)
 }
 
 /// monte_carlo(scenario_json, dispersions_json, n_runs, seed, threads=None, start_index=0,
@@ -58,7 +51,7 @@ fn monte_carlo<'py>(
     start_index: u64,
     progress: Option<Bound<'py, PyAny>>,
     log_indices: Option<Vec<u64>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> BindResult<Bound<'py, PyDict>> {
     let b = py.detach(|| guarded(|| batch(scenario_json, dispersions_json, seed)))?;
     let opts = RunOptions {
         threads,
@@ -106,23 +99,16 @@ fn monte_carlo<'py>(
         })
     });
     if let Some(e) = py_err {
-        return Err(e);
+        return Err(e.into());
     }
     let res: BatchResult = match joined {
-        Ok(Ok(r)) => r.map_err(to_py)?,
-        Ok(Err(p)) | Err(p) => {
-            return Err(InternalError::new_err(format!(
-                "internal error in auvftc core: {}",
-                panic_text(p.as_ref())
-            )))
-        }
+        Ok(Ok(r)) => r?,
+        Ok(Err(p)) | Err(p) => return Err(panic_error(p.as_ref())),
     };
     if res.cancelled {
-        return Err(PyKeyboardInterrupt::new_err(
-            "Monte Carlo batch interrupted",
-        ));
+        return Err(PyKeyboardInterrupt::new_err("Monte Carlo batch interrupted").into());
     }
-    result_dict(py, res, &b)
+    Ok(result_dict(py, res, &b)?)
 }
 
 fn result_dict<'py>(py: Python<'py>, res: BatchResult, b: &Batch) -> PyResult<Bound<'py, PyDict>> {
@@ -230,12 +216,10 @@ fn monte_carlo_scenario(
     dispersions_json: &str,
     seed: u64,
     index: u64,
-) -> PyResult<(String, Vec<f64>)> {
+) -> BindResult<(String, Vec<f64>)> {
     py.detach(|| {
-        guarded(|| {
-            batch(scenario_json, dispersions_json, seed)?
-                .scenario_json(index)
-                .map_err(to_py)
+        guarded(|| -> BindResult<(String, Vec<f64>)> {
+            Ok(batch(scenario_json, dispersions_json, seed)?.scenario_json(index)?)
         })
     })
 }
