@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import auvftc
-from auvftc import reference as ref
+from auvftc import oracle as ref
 
 
 def ref_plant(vehicle: Any) -> Any:

@@ -8,7 +8,7 @@ import pytest
 
 import auvftc
 from auvftc import _core
-from auvftc import reference as ref
+from auvftc import oracle as ref
 from conftest import ref_limits, ref_plant, ref_settings, ref_trajectory
 
 TABLE_RUNS = ["ellipse-case1", "ellipse-case2", "ellipse-case3", "ellipse-case2-small",

@@ -10,7 +10,7 @@ import pytest
 
 import auvftc
 from auvftc import _core
-from auvftc import reference as ref
+from auvftc import oracle as ref
 from conftest import ref_limits, ref_plant
 
 

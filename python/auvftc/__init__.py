@@ -9,6 +9,7 @@ rad), nu = [u, v, w, p, q, r] in the body frame (m/s, rad/s), thrust in N, time 
 """
 
 from . import _core
+from . import named as named  # installs the scenario names (`base = "..."`, bare names)
 from ._core import InternalError, ParameterError, ScenarioError, SingularityError, UnsupportedError
 from .faults import (
     ConstantLoss,

@@ -1,7 +1,7 @@
 """``auvftc bench``: performance figures of the Rust core, measured in one run on this machine.
 
 (a) open-loop 6-DOF RK4 plant steps/s, Rust (``_core.open_loop``) vs the numpy reference
-    (``reference.simulate_open_loop``), and the ratio;
+    (``oracle.simulate_open_loop``), and the ratio;
 (b) closed-loop 6-DOF steps/s (controller + RK4 plant + faults + current; one core), Rust
     ``simulate`` without log vs the numpy reference closed loop, and the ratio;
 (c) Monte Carlo runs/s and steps/s of the 100 s ellipse scenario (``ellipse-case2`` under the
@@ -28,7 +28,7 @@ from typing import Any, Callable
 import numpy as np
 
 from . import _atomic, _core
-from . import reference as ref
+from . import oracle as ref
 from .montecarlo import dispersions_to_list, paper_faults_preset
 from .paper import paper_scenario
 from .scenario import Scenario

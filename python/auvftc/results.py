@@ -9,7 +9,8 @@ from typing import Any, Dict, Optional, Union
 import numpy as np
 
 from . import _atomic, _core
-from .scenario import Scenario, scenario_from
+from .named import scenario_from
+from .scenario import Scenario
 
 #: DOF names of a 6-DOF vehicle, in the order of eta.
 DOF_NAMES_6 = ("x", "y", "z", "roll", "pitch", "yaw")

@@ -6,8 +6,8 @@ Every class is a frozen dataclass that serialises to the JSON the Rust core read
 
 Conventions: eta = [x, y, z, phi, theta, psi] (earth frame, NED, metres; ZYX Euler angles,
 radians); nu = [u, v, w, p, q, r] (body frame, m/s and rad/s); thrust in newtons.
-Default values (ODIN-like vehicle, the paper's gains) are read from the Rust core's presets,
-where they are defined once.
+Default values (ODIN-like vehicle, the paper's gains, current and trajectories) are read from the
+Rust core's presets, where they are defined once.
 """
 
 from __future__ import annotations
@@ -19,16 +19,18 @@ import numbers
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 from . import _core
+from .faults import FaultProfile, NoFault, fault_from_dict
 
 Vec = Tuple[float, ...]
 
 
 @cache
 def presets() -> Dict[str, Any]:
-    """The core's presets: vehicles, thruster sets, the paper's controller settings, current."""
+    """The core's presets: vehicles, thruster sets, the paper's controller settings, current,
+    the paper's trajectories."""
     return json.loads(_core.presets_json())
 
 
@@ -208,20 +210,24 @@ class Thrusters(_Data):
 # Current
 
 
+def _current(key: str) -> Any:
+    return presets()["current"][key]
+
+
 @dataclass(frozen=True)
 class Current(_Data):
     """Gauss-Markov current (Eq. 25): V_c' + mu V_c = w, w ~ N(w_mean, w_var) per control step
     (Euler); sideslip beta_c ~ N(0, beta_var_deg2) deg, attack alpha_c = alpha_ratio beta_c.
     Zero before `onset` (s)."""
 
-    enabled: bool = True
-    mu: float = 3.0
-    w_mean: float = -1.5
-    w_var: float = 1.0
-    beta_var_deg2: float = 50.0
-    alpha_ratio: float = 0.5
-    onset: float = 0.0
-    v0: float = 0.0
+    enabled: bool = field(default_factory=lambda: _current("enabled"))
+    mu: float = field(default_factory=lambda: _current("mu"))
+    w_mean: float = field(default_factory=lambda: _current("w_mean"))
+    w_var: float = field(default_factory=lambda: _current("w_var"))
+    beta_var_deg2: float = field(default_factory=lambda: _current("beta_var_deg2"))
+    alpha_ratio: float = field(default_factory=lambda: _current("alpha_ratio"))
+    onset: float = field(default_factory=lambda: _current("onset"))
+    v0: float = field(default_factory=lambda: _current("v0"))
 
     @classmethod
     def none(cls) -> Current:
@@ -340,15 +346,19 @@ Controller = Union[Backstepping, RegionPotential, ComputedTorque]
 # Trajectories
 
 
+def _traj(kind: str, key: str) -> Any:
+    return presets()["trajectories"][kind][key]
+
+
 @dataclass(frozen=True)
 class Ellipse(_Data):
     """x_d = a(1 - cos wt), y_d = b sin wt, z_d = z_ratio x_d, angles 0 (§5.1.1)."""
 
     KIND = "ellipse"
-    a: float = 6.0
-    b: float = 3.0
-    omega: float = 0.15
-    z_ratio: float = -0.2
+    a: float = field(default_factory=lambda: _traj("ellipse", "a"))
+    b: float = field(default_factory=lambda: _traj("ellipse", "b"))
+    omega: float = field(default_factory=lambda: _traj("ellipse", "omega"))
+    z_ratio: float = field(default_factory=lambda: _traj("ellipse", "z_ratio"))
 
 
 @dataclass(frozen=True)
@@ -356,10 +366,10 @@ class FigureEight(_Data):
     """x_d = a(1 - cos wt), y_d = b sin 2wt, z_d = z_ratio x_d, angles 0 (§5.1.2)."""
 
     KIND = "eight"
-    a: float = 4.0
-    b: float = 2.0
-    omega: float = 0.1
-    z_ratio: float = -0.2
+    a: float = field(default_factory=lambda: _traj("eight", "a"))
+    b: float = field(default_factory=lambda: _traj("eight", "b"))
+    omega: float = field(default_factory=lambda: _traj("eight", "omega"))
+    z_ratio: float = field(default_factory=lambda: _traj("eight", "z_ratio"))
 
 
 @dataclass(frozen=True)
@@ -367,8 +377,8 @@ class YawExp(_Data):
     """Eq. 29: psi_d = amplitude (1 - exp(-rate t)) (rad)."""
 
     KIND = "yaw_exp"
-    amplitude: float = 0.75 * math.pi
-    rate: float = 0.1
+    amplitude: float = field(default_factory=lambda: _traj("yaw_exp", "amplitude"))
+    rate: float = field(default_factory=lambda: _traj("yaw_exp", "rate"))
 
 
 @dataclass(frozen=True)
@@ -376,10 +386,10 @@ class YawTwoStep(_Data):
     """Eq. 30: a1 (1 - e^{-rate t}) up to t_switch, then a1 + a2 (1 - e^{-rate (t - t_switch)})."""
 
     KIND = "yaw_two_step"
-    a1: float = 0.45 * math.pi
-    a2: float = 0.3 * math.pi
-    t_switch: float = 50.0
-    rate: float = 0.1
+    a1: float = field(default_factory=lambda: _traj("yaw_two_step", "a1"))
+    a2: float = field(default_factory=lambda: _traj("yaw_two_step", "a2"))
+    t_switch: float = field(default_factory=lambda: _traj("yaw_two_step", "t_switch"))
+    rate: float = field(default_factory=lambda: _traj("yaw_two_step", "rate"))
 
 
 @dataclass(frozen=True)
@@ -588,9 +598,36 @@ def _pipeline_part(cls: type, value: Any, name: str) -> Any:
 
 
 # ----------------------------------------------------------------------------------------------
-# Faults (see also auvftc.faults for the user-facing constructors)
+# Named scenarios
+#
+# A name (``base = "ellipse-case1"`` in a table, or a bare name given to ``scenario_from``) is
+# resolved by a function this module is given: it knows no names itself, so that the modules
+# that define named scenarios (``auvftc.paper``) can import it without a cycle.
+# ``auvftc.named`` installs the paper's scenarios as the default when the package is imported;
+# every reader also takes a ``resolve`` argument that overrides it for one call.
 
-from .faults import FaultProfile, NoFault, fault_from_dict  # noqa: E402
+#: Resolves a scenario name to a Scenario (raises ScenarioError for an unknown name).
+NameResolver = Callable[[str], "Scenario"]
+
+_default_resolver: Optional[NameResolver] = None
+
+
+def set_name_resolver(resolve: Optional[NameResolver]) -> Optional[NameResolver]:
+    """Install `resolve` as the default resolver of scenario names; return the previous one."""
+    global _default_resolver
+    previous, _default_resolver = _default_resolver, resolve
+    return previous
+
+
+def resolve_name(name: str, resolve: Optional[NameResolver] = None) -> Scenario:
+    """The Scenario called `name`, by `resolve` or the installed default resolver."""
+    fn = resolve if resolve is not None else _default_resolver
+    if fn is None:
+        raise _core.ScenarioError(
+            f"could not read scenario: no resolver of scenario names for {name!r} "
+            "(import auvftc, or pass `resolve`)")
+    return fn(str(name))
+
 
 # ----------------------------------------------------------------------------------------------
 # Scenario
@@ -720,12 +757,13 @@ class Scenario(_Data):
         return self
 
     @classmethod
-    def from_dict(cls, d: Dict[str, Any]) -> Scenario:
+    def from_dict(cls, d: Dict[str, Any], resolve: Optional[NameResolver] = None) -> Scenario:
         """Build from the dict form (``to_dict``, JSON or TOML). A key ``base`` names a paper
-        scenario to start from; the other keys override its fields (tables are merged).
+        scenario to start from (resolved by `resolve`, default: the paper's names); the other
+        keys override its fields (tables are merged).
         Anything malformed raises ScenarioError (or ParameterError for a bad value)."""
         try:
-            return cls._from_dict(d)
+            return cls._from_dict(d, resolve)
         except (_core.ScenarioError, _core.ParameterError):
             raise
         except (TypeError, ValueError, AttributeError, KeyError, IndexError) as e:
@@ -733,16 +771,14 @@ class Scenario(_Data):
                 f"could not read scenario: {type(e).__name__}: {e}") from None
 
     @classmethod
-    def _from_dict(cls, d: Dict[str, Any]) -> Scenario:
+    def _from_dict(cls, d: Dict[str, Any], resolve: Optional[NameResolver]) -> Scenario:
         if not isinstance(d, dict):
             raise _core.ScenarioError(
                 f"could not read scenario: expected a table, got {type(d).__name__}")
         d = dict(d)
         base_name = d.pop("base", None)
         if base_name is not None:
-            from .paper import paper_scenario
-
-            base = paper_scenario(str(base_name)).to_dict()
+            base = resolve_name(str(base_name), resolve).to_dict()
             d = _merge(base, d)
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(d) - known
@@ -772,11 +808,11 @@ class Scenario(_Data):
         return cls(**kw)
 
     @classmethod
-    def from_json(cls, text: str) -> Scenario:
-        return cls.from_dict(json.loads(text))
+    def from_json(cls, text: str, resolve: Optional[NameResolver] = None) -> Scenario:
+        return cls.from_dict(json.loads(text), resolve)
 
     @classmethod
-    def from_toml(cls, path: Union[str, Path]) -> Scenario:
+    def from_toml(cls, path: Union[str, Path], resolve: Optional[NameResolver] = None) -> Scenario:
         """Read a scenario from a TOML file (same structure as ``to_dict``; ``base = "name"``
         starts from a paper scenario; faults as ``[[faults]]`` tables with a ``thruster``
         index or a full list)."""
@@ -789,7 +825,7 @@ class Scenario(_Data):
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise _core.ScenarioError(f"could not read scenario {path}: {e}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(data, resolve)
 
     def to_toml(self) -> str:
         """The scenario as TOML text (readable by ``from_toml``)."""
@@ -925,25 +961,26 @@ def _to_toml(d: Dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def scenario_from(obj: Union[Scenario, str, Path, Dict[str, Any]]) -> Scenario:
-    """A Scenario from a Scenario, a paper scenario name, a TOML/JSON path or a dict."""
+def scenario_from(obj: Union[Scenario, str, Path, Dict[str, Any]],
+                  resolve: Optional[NameResolver] = None) -> Scenario:
+    """A Scenario from a Scenario, a scenario name (by `resolve`, default: the paper's
+    names), a TOML/JSON path or a dict."""
     if isinstance(obj, Scenario):
         return obj
     if isinstance(obj, dict):
-        return Scenario.from_dict(obj)
+        return Scenario.from_dict(obj, resolve)
     p = Path(str(obj))
     if p.suffix.lower() == ".toml" and p.exists():
-        return Scenario.from_toml(p)
+        return Scenario.from_toml(p, resolve)
     if p.suffix.lower() == ".json" and p.exists():
-        return Scenario.from_json(p.read_text(encoding="utf-8"))
-    from .paper import paper_scenario
-
-    return paper_scenario(str(obj))
+        return Scenario.from_json(p.read_text(encoding="utf-8"), resolve)
+    return resolve_name(str(obj), resolve)
 
 
 __all__ = [
     "Allocation", "FaultEstimation", "Guidance",
     "Backstepping", "ComputedTorque", "Constant", "Controller", "Current", "Ellipse",
     "FigureEight", "Fossen6Vehicle", "RegionPotential", "Sampled", "Scenario", "Thrusters",
-    "Trajectory", "Vehicle", "YawExp", "YawTwoStep", "YawVehicle", "presets", "scenario_from",
+    "NameResolver", "Trajectory", "Vehicle", "YawExp", "YawTwoStep", "YawVehicle", "presets",
+    "resolve_name", "scenario_from", "set_name_resolver",
 ]

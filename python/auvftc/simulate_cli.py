@@ -17,7 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .scenario import scenario_from
+    from .named import scenario_from
 
     sc = scenario_from(args.scenario)
     if args.t_final is not None:

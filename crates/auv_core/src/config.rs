@@ -685,6 +685,13 @@ pub fn presets_json() -> String {
             "computed_torque_beaver2": ControllerConfig::ComputedTorque(ComputedTorqueSettings::critically_damped(1, 1.5)),
         },
         "current": CurrentParams::default(),
+        // the paper's trajectories (the defaults of the Python dataclasses), keyed by kind
+        "trajectories": {
+            "ellipse": Trajectory::paper_ellipse(),
+            "eight": Trajectory::paper_eight(),
+            "yaw_exp": Trajectory::paper_yaw_exp(),
+            "yaw_two_step": Trajectory::paper_yaw_two_step(),
+        },
         // the paper's form and the recommended beyond-the-paper settings of the pipeline
         "pipeline": {
             "paper": {

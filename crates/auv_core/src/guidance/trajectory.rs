@@ -92,6 +92,44 @@ pub enum Trajectory {
 }
 
 impl Trajectory {
+    /// The paper's ellipse (§5.1.1): a = 6 m, b = 3 m, ω = 0.15 rad/s, z_ratio = −0.2.
+    pub fn paper_ellipse() -> Self {
+        Trajectory::Ellipse {
+            a: d6(),
+            b: d3(),
+            omega: d015(),
+            z_ratio: dzr(),
+        }
+    }
+
+    /// The paper's figure eight (§5.1.2): a = 4 m, b = 2 m, ω = 0.1 rad/s, z_ratio = −0.2.
+    pub fn paper_eight() -> Self {
+        Trajectory::Eight {
+            a: d4(),
+            b: d2(),
+            omega: d01(),
+            z_ratio: dzr(),
+        }
+    }
+
+    /// The paper's Eq. 29 yaw reference: amplitude 0.75π rad, rate 0.1 1/s.
+    pub fn paper_yaw_exp() -> Self {
+        Trajectory::YawExp {
+            amplitude: d075pi(),
+            rate: d01(),
+        }
+    }
+
+    /// The paper's Eq. 30 yaw reference: a1 = 0.45π, a2 = 0.3π rad, t_switch = 50 s, rate 0.1 1/s.
+    pub fn paper_yaw_two_step() -> Self {
+        Trajectory::YawTwoStep {
+            a1: d045pi(),
+            a2: d03pi(),
+            t_switch: d50(),
+            rate: d01(),
+        }
+    }
+
     /// Number of DOF it describes.
     pub fn dof(&self) -> usize {
         match self {
@@ -241,6 +279,19 @@ pub const DERIV_STEP: f64 = 1e-3;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn paper_constructors_are_the_serde_defaults() {
+        for (kind, t) in [
+            ("ellipse", Trajectory::paper_ellipse()),
+            ("eight", Trajectory::paper_eight()),
+            ("yaw_exp", Trajectory::paper_yaw_exp()),
+            ("yaw_two_step", Trajectory::paper_yaw_two_step()),
+        ] {
+            let d: Trajectory = serde_json::from_str(&format!(r#"{{"kind": "{kind}"}}"#)).unwrap();
+            assert_eq!(d, t, "{kind}");
+        }
+    }
 
     #[test]
     fn paper_trajectories() {
