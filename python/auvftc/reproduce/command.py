@@ -1,0 +1,108 @@
+"""The command line of ``auvftc reproduce``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from .. import _atomic
+from ..paper import PAPER_SCENARIOS
+from .entries import _clean, entry
+from .figures import write_figures
+from .plan import FAULT_COMPENSATIONS, _is_backstepping, execute, plan
+from .report import _comparison, _energy, _table_claim, report_md, tables_text
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``auvftc reproduce``."""
+    p.add_argument("--out", default="out/reproduce",
+                   help="output folder for results.json, report.md, figures/ "
+                        "(default: out/reproduce)")
+    p.add_argument("--t-final", type=float, default=None,
+                   help="override every run's horizon (s); the paper's is 100 s")
+    p.add_argument("--only", nargs="+", metavar="NAME", default=None,
+                   help="run only these paper scenarios (their literal variants and, for "
+                        "ellipse-case1, the diagnostics follow)")
+    p.add_argument("--no-figures", action="store_true", help="do not write PNG figures")
+    p.add_argument("--literal", action="store_true",
+                   help="run every backstepping scenario with Eq. 19c/20d as printed "
+                        "(same as --fault-compensation literal)")
+    p.add_argument("--fault-compensation", choices=FAULT_COMPENSATIONS, default=None,
+                   help="override the backstepping fault compensation of every run "
+                        "(default: as defined, i.e. the documented fix)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the reproduction; return the exit status (see ``auvftc.reproduce``)."""
+    t_start = time.perf_counter()
+    names = list(args.only) if args.only else list(PAPER_SCENARIOS)
+    unknown = [n for n in names if n not in PAPER_SCENARIOS]
+    if unknown:
+        print(f"auvftc reproduce: unknown scenario(s) {', '.join(unknown)}; expected some of: "
+              f"{', '.join(PAPER_SCENARIOS)}", file=sys.stderr)
+        return 2
+    if args.t_final is not None and not (math.isfinite(args.t_final) and args.t_final > 0):
+        print(f"auvftc reproduce: invalid --t-final {args.t_final}: expected a positive "
+              "number of seconds", file=sys.stderr)
+        return 2
+    names = [n for n in PAPER_SCENARIOS if n in set(names)]  # the paper's order
+    fc = "literal" if args.literal else args.fault_compensation
+    runs = plan(names, t_final=args.t_final, fault_compensation=fc)
+    notes: list[str] = []
+    defined = {r.scenario.controller.fault_compensation for r in runs
+               if r.role == "paper" and _is_backstepping(r.scenario)}
+    if fc is None and defined and defined != {"applied_bound"}:
+        notes.append(
+            f"Warning: the backstepping scenarios of this build default to fault_compensation "
+            f"= {', '.join(sorted(defined))}, not the documented fix `applied_bound`; the "
+            "literal variants are only run where the default is not literal. Rebuild the core "
+            "or pass `--fault-compensation applied_bound`.")
+        print(f"auvftc reproduce: {notes[-1]}", file=sys.stderr)
+    if fc is not None:
+        notes.append(f"Every backstepping run uses fault_compensation = `{fc}` "
+                     "(command-line override).")
+    execute(runs)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    fig_paths: list[Path] = []
+    if not args.no_figures:
+        fig_paths = write_figures(runs, out / "figures")
+    entries = [entry(r) for r in runs]
+    _atomic.write_text(out / "results.json",
+                       json.dumps(_clean(entries), indent=1, allow_nan=False) + "\n")
+    argv = ["auvftc", "reproduce", "--out", str(args.out)]
+    if args.t_final is not None:
+        argv += ["--t-final", f"{args.t_final:g}"]
+    if args.only:
+        argv += ["--only", *args.only]
+    if args.no_figures:
+        argv.append("--no-figures")
+    if args.literal:
+        argv.append("--literal")
+    elif args.fault_compensation:
+        argv += ["--fault-compensation", args.fault_compensation]
+    wall = time.perf_counter() - t_start
+    _atomic.write_text(out / "report.md",
+                       report_md(entries, fig_paths, out, " ".join(argv), wall, notes))
+    # stdout: the tables, the comparison and the energy in a few lines
+    text = tables_text(entries)
+    if text:
+        print(text)
+    _, comp = _comparison(entries)
+    _, energy = _energy(entries)
+    for line in comp + energy:
+        print(line.replace("`", ""))
+    ok, bad = _table_claim(entries)
+    errors = [r.name for r in runs if r.error is not None]
+    if errors:
+        print(f"runs that raised an error: {', '.join(errors)}")
+    if not ok:
+        print("not every proposed-controller run of Tables 1-2 finished in its region: "
+              + "; ".join(b.replace("`", "") for b in bad))
+    print(f"wrote {out / 'results.json'}, {out / 'report.md'} and {len(fig_paths)} figures "
+          f"in {wall:.1f} s")
+    return 0 if ok and not errors else 1
