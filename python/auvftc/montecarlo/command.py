@@ -1,0 +1,84 @@
+"""The ``auvftc montecarlo`` command (``add_arguments`` / ``run``)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import IO, Any
+
+from ..scenario import scenario_from
+from .dispersion import PRESETS, parse_disperse
+from .result import MonteCarloResult
+from .runners import monte_carlo
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="a paper scenario name (e.g. ellipse-case2) or a TOML file")
+    p.add_argument("--runs", type=int, default=100, help="number of runs (default: 100)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the study (default: 0)")
+    p.add_argument("--threads", type=int, default=None, help="worker threads (default: all)")
+    p.add_argument("--disperse", action="append", default=[], metavar="PATH=DIST",
+                   help="a dispersion: PATH=uniform:LOW:HIGH, PATH=normal:MEAN:STD or "
+                        "PATH=choice:V1,V2 (repeatable), e.g. faults[0].onset=uniform:10:60")
+    p.add_argument("--preset", choices=sorted(PRESETS), default=None,
+                   help="a ready-made study added before the --disperse ones: paper-faults = "
+                        "random thruster, Eq. 27 loss 0.2-0.9 from 10-60 s, uncertainty "
+                        "0.5-1.0, current w_mean -2.5..-0.5")
+    p.add_argument("--t-final", type=float, default=None, help="override the horizon (s)")
+    p.add_argument("--out", default=None,
+                   help="write the per-run table to FILE.csv, FILE.parquet or FILE.npz")
+    p.add_argument("--plot", default=None,
+                   help="histogram/CDF figure (PNG; default: beside --out, or "
+                        "montecarlo-<scenario>.png)")
+    p.add_argument("--no-plot", action="store_true", help="do not write the figure")
+    p.add_argument("--dask", default=None, metavar="ADDRESS",
+                   help="run on a Dask distributed scheduler at ADDRESS")
+    p.add_argument("--chunk-size", type=int, default=None, help="runs per Dask task")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _print_summary(res: MonteCarloResult, out: IO[str]) -> None:
+    s = res.summary()
+    c = s["counts"]
+    rate = res.n_runs / res.elapsed if res.elapsed > 0 else math.nan
+    out.write(f"{s['scenario']}: {s['n_runs']} runs, seed {s['seed']}, {res.elapsed:.2f} s "
+              f"({rate:.1f} runs/s)\n")
+    out.write("  " + ", ".join(f"{k} {v}" for k, v in c.items()) + "\n")
+    out.write(f"  success rate (z1 in region after t_transient): {s['success_rate']:.4f}\n")
+    out.write(f"  e success rate (e in region after t_transient): {s['e_success_rate']:.4f}\n")
+    out.write(f"  recovered rate (z1 and e in region from recovery_from): "
+              f"{s['recovered_rate']:.4f}\n")
+    out.write(f"  divergence rate: {s['divergence_rate']:.4f} (numerical blow-up "
+              f"{s['numerical_blowup_rate']:.4f}, physical {s['physical_divergence_rate']:.4f})\n")
+    out.write(f"  {'metric (finished runs)':34s} {'mean':>11s} {'p05':>11s} {'median':>11s} "
+              f"{'p95':>11s} {'max':>11s}\n")
+    for name, st in s["metrics"].items():
+        out.write(f"  {name:34s} " + " ".join(f"{st[k]:11.4g}" for k in
+                                               ("mean", "p05", "median", "p95", "max")) + "\n")
+    bad = [(i, m) for i, m in sorted(res.messages.items())][:5]
+    for i, m in bad:
+        out.write(f"  run {i}: {m}\n")
+    if len(res.messages) > len(bad):
+        out.write(f"  ... {len(res.messages) - len(bad)} more runs did not finish\n")
+
+
+def run(args: argparse.Namespace) -> int:
+    sc = scenario_from(args.scenario)
+    if args.t_final is not None:
+        sc = sc.replace(t_final=args.t_final)
+    disp: list[dict[str, Any]] = []
+    if args.preset:
+        disp.extend(PRESETS[args.preset](sc))
+    disp.extend(parse_disperse(s) for s in args.disperse)
+    res = monte_carlo(sc, disp, n_runs=args.runs, seed=args.seed, threads=args.threads,
+                      client=args.dask, progress=not args.quiet, chunk_size=args.chunk_size)
+    _print_summary(res, sys.stdout)
+    if args.out:
+        print(f"saved {res.save(args.out)}")
+    if not args.no_plot:
+        plot = args.plot or (Path(args.out).with_suffix(".png") if args.out
+                             else Path(f"montecarlo-{sc.name}.png"))
+        print(f"saved {res.plot(plot)}")
+    return 0
