@@ -74,19 +74,19 @@ pub enum ControllerConfig {
     ComputedTorque(ComputedTorqueSettings),
 }
 
-fn d_dt() -> f64 {
+fn default_dt() -> f64 {
     0.01
 }
-fn d_one() -> usize {
+fn default_substeps() -> usize {
     1
 }
-fn d_unc() -> f64 {
+fn default_uncertainty() -> f64 {
     0.7
 }
-fn d_trans() -> f64 {
+fn default_t_transient() -> f64 {
     10.0
 }
-fn d_recovery() -> f64 {
+fn default_recovery_window() -> f64 {
     15.0
 }
 
@@ -111,16 +111,16 @@ pub struct ScenarioConfig {
     #[serde(default)]
     pub nu0: Vec<f64>,
     /// Control interval T (s).
-    #[serde(default = "d_dt")]
+    #[serde(default = "default_dt")]
     pub dt: f64,
     /// Horizon (s).
     pub t_final: f64,
     /// RK4 steps of the plant per control interval.
-    #[serde(default = "d_one")]
+    #[serde(default = "default_substeps")]
     pub substeps: usize,
     /// Nominal model = `uncertainty` × true model (0.7: the paper's 30 % uncertainty, see
     /// docs/model.md).
-    #[serde(default = "d_unc")]
+    #[serde(default = "default_uncertainty")]
     pub uncertainty: f64,
     /// Seed of the random streams (current, noise).
     #[serde(default)]
@@ -132,7 +132,7 @@ pub struct ScenarioConfig {
     #[serde(default)]
     pub region: Vec<f64>,
     /// Metrics (max |z1|, in-region) count from this time (s).
-    #[serde(default = "d_trans")]
+    #[serde(default = "default_t_transient")]
     pub t_transient: f64,
     /// The allocator (absent: the paper's).
     #[serde(default)]
@@ -145,7 +145,7 @@ pub struct ScenarioConfig {
     pub guidance: GuidanceConfig,
     /// Recovery window after the first fault onset (s): the `*_recovered` metrics hold from
     /// onset + this to the end.
-    #[serde(default = "d_recovery")]
+    #[serde(default = "default_recovery_window")]
     pub recovery_window: f64,
 }
 
@@ -192,6 +192,63 @@ fn refine_error(v: &serde_json::Value, path: &str) -> Option<AuvError> {
     }
 }
 
+/// The one dispatch from a vehicle config and a thruster count to the core's fixed sizes: binds
+/// the built vehicle to `$v` and the DOF and thruster counts to the consts `$n`, `$m` (usable as
+/// const generic arguments) in `$body`; 6-DOF Fossen vehicles take 6, 7 or 8 thrusters, 1-DOF
+/// yaw models 1 or 2. Every size-generic entry point goes through it.
+macro_rules! each_size {
+    ($vehicle:expr, $count:expr, |$v:ident, $n:ident, $m:ident| $body:expr) => {{
+        let count: usize = $count;
+        match $vehicle {
+            VehicleConfig::Fossen6(p) => {
+                let $v = Fossen6::new(p.clone())?;
+                match count {
+                    6 => {
+                        const $n: usize = 6;
+                        const $m: usize = 6;
+                        $body
+                    }
+                    7 => {
+                        const $n: usize = 6;
+                        const $m: usize = 7;
+                        $body
+                    }
+                    8 => {
+                        const $n: usize = 6;
+                        const $m: usize = 8;
+                        $body
+                    }
+                    _ => Err(AuvError::invalid(
+                        "thrusters.b",
+                        format!("{count} thrusters"),
+                        "6, 7 or 8 thrusters for a 6-DOF vehicle",
+                    )),
+                }
+            }
+            VehicleConfig::Yaw1(p) => {
+                let $v = Yaw1::new(p.clone())?;
+                match count {
+                    1 => {
+                        const $n: usize = 1;
+                        const $m: usize = 1;
+                        $body
+                    }
+                    2 => {
+                        const $n: usize = 1;
+                        const $m: usize = 2;
+                        $body
+                    }
+                    _ => Err(AuvError::invalid(
+                        "thrusters.b",
+                        format!("{count} thrusters"),
+                        "1 or 2 thrusters for a 1-DOF yaw model",
+                    )),
+                }
+            }
+        }
+    }};
+}
+
 /// A simulation ready to run, of one of the supported sizes.
 #[allow(clippy::large_enum_variant)] // one per run, built once: boxing buys nothing
 pub enum AnySim {
@@ -200,6 +257,24 @@ pub enum AnySim {
     F6T8(ClosedLoop<6, 8, Fossen6>),
     Y1T1(ClosedLoop<1, 1, Yaw1>),
     Y1T2(ClosedLoop<1, 2, Yaw1>),
+}
+
+macro_rules! any_sim_from {
+    ($($variant:ident: $n:literal, $m:literal, $v:ty;)*) => {
+        $(impl From<ClosedLoop<$n, $m, $v>> for AnySim {
+            fn from(s: ClosedLoop<$n, $m, $v>) -> Self {
+                AnySim::$variant(s)
+            }
+        })*
+    };
+}
+
+any_sim_from! {
+    F6T6: 6, 6, Fossen6;
+    F6T7: 6, 7, Fossen6;
+    F6T8: 6, 8, Fossen6;
+    Y1T1: 1, 1, Yaw1;
+    Y1T2: 1, 2, Yaw1;
 }
 
 macro_rules! each_sim {
@@ -473,34 +548,9 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
 
 /// Validate a scenario and build its simulation.
 pub fn build(c: &ScenarioConfig) -> Result<AnySim> {
-    let m = c.thrusters.count();
-    match &c.vehicle {
-        VehicleConfig::Fossen6(p) => {
-            let v = Fossen6::new(p.clone())?;
-            match m {
-                6 => Ok(AnySim::F6T6(build_typed(c, v)?)),
-                7 => Ok(AnySim::F6T7(build_typed(c, v)?)),
-                8 => Ok(AnySim::F6T8(build_typed(c, v)?)),
-                _ => Err(AuvError::invalid(
-                    "thrusters.b",
-                    format!("{m} thrusters"),
-                    "6, 7 or 8 thrusters for a 6-DOF vehicle",
-                )),
-            }
-        }
-        VehicleConfig::Yaw1(p) => {
-            let v = Yaw1::new(p.clone())?;
-            match m {
-                1 => Ok(AnySim::Y1T1(build_typed(c, v)?)),
-                2 => Ok(AnySim::Y1T2(build_typed(c, v)?)),
-                _ => Err(AuvError::invalid(
-                    "thrusters.b",
-                    format!("{m} thrusters"),
-                    "1 or 2 thrusters for a 1-DOF yaw model",
-                )),
-            }
-        }
-    }
+    each_size!(&c.vehicle, c.thrusters.count(), |v, N, M| Ok(AnySim::from(
+        build_typed::<N, M, _>(c, v)?
+    )))
 }
 
 /// Run a scenario; the seed of the config is used.
@@ -526,9 +576,9 @@ pub struct OpenLoopConfig {
     pub eta0: Vec<f64>,
     #[serde(default)]
     pub nu0: Vec<f64>,
-    #[serde(default = "d_dt")]
+    #[serde(default = "default_dt")]
     pub dt: f64,
-    #[serde(default = "d_one")]
+    #[serde(default = "default_substeps")]
     pub substeps: usize,
     #[serde(default)]
     pub seed: u64,
@@ -591,34 +641,11 @@ fn open_typed<const N: usize, const M: usize, V: Vehicle<N>>(
 
 /// Run the open-loop plant: `u_cmd` is row-major (steps × thrusters).
 pub fn run_open_loop(c: &OpenLoopConfig, u_cmd: &[f64]) -> Result<(Log, Vec<f64>, Status)> {
-    let m = c.thrusters.count();
-    match &c.vehicle {
-        VehicleConfig::Fossen6(p) => {
-            let v = Fossen6::new(p.clone())?;
-            match m {
-                6 => open_typed::<6, 6, _>(c, v, u_cmd),
-                7 => open_typed::<6, 7, _>(c, v, u_cmd),
-                8 => open_typed::<6, 8, _>(c, v, u_cmd),
-                _ => Err(AuvError::invalid(
-                    "thrusters.b",
-                    format!("{m} thrusters"),
-                    "6, 7 or 8 thrusters for a 6-DOF vehicle",
-                )),
-            }
-        }
-        VehicleConfig::Yaw1(p) => {
-            let v = Yaw1::new(p.clone())?;
-            match m {
-                1 => open_typed::<1, 1, _>(c, v, u_cmd),
-                2 => open_typed::<1, 2, _>(c, v, u_cmd),
-                _ => Err(AuvError::invalid(
-                    "thrusters.b",
-                    format!("{m} thrusters"),
-                    "1 or 2 thrusters for a 1-DOF yaw model",
-                )),
-            }
-        }
-    }
+    each_size!(&c.vehicle, c.thrusters.count(), |v, N, M| open_typed::<
+        N,
+        M,
+        _,
+    >(c, v, u_cmd))
 }
 
 /// ẋ = [η̇, ν̇] of Eq. 1 for one state (single derivative evaluation, for cross-checks).

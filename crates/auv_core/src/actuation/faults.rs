@@ -6,13 +6,13 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-fn d20() -> f64 {
+fn default_onset() -> f64 {
     20.0
 }
-fn d05() -> f64 {
+fn default_eq27_final() -> f64 {
     0.5
 }
-fn d10() -> f64 {
+fn default_eq27_tau() -> f64 {
     10.0
 }
 
@@ -26,16 +26,16 @@ pub enum FaultProfile {
     /// Eq. 26 (ramp + sine), read continuously: 0 before t0; 0.29/30 (t−t0) + 0.01 sin(π/5 (t−t0))
     /// for t0 ≤ t < t0+30; 0.29 + 0.01 sin(π/10 (t−t0−30)) after.
     Eq26 {
-        #[serde(default = "d20")]
+        #[serde(default = "default_onset")]
         onset: f64,
     },
     /// Eq. 27 (exponential), from t0: final · (1 − exp(−(t−t0)/τ)).
     Eq27 {
-        #[serde(default = "d20")]
+        #[serde(default = "default_onset")]
         onset: f64,
-        #[serde(default = "d05")]
+        #[serde(default = "default_eq27_final")]
         r#final: f64,
-        #[serde(default = "d10")]
+        #[serde(default = "default_eq27_tau")]
         tau: f64,
     },
     /// Total failure from `onset`: k = 1.

@@ -41,13 +41,13 @@ pub enum FaultCompensation {
     Off,
 }
 
-fn d_true() -> bool {
+fn default_adjust() -> bool {
     true
 }
-fn d_rho3_max() -> f64 {
+fn default_rho3_max() -> f64 {
     1.0
 }
-fn d_leak() -> f64 {
+fn default_rho3_leak() -> f64 {
     0.0
 }
 
@@ -75,16 +75,16 @@ pub struct BacksteppingSettings {
     /// Diagonals of Γ0..Γ3 (Eq. 20).
     pub gamma: [Vec<f64>; 4],
     /// The desired-trajectory adjustment of Eq. 24.
-    #[serde(default = "d_true")]
+    #[serde(default = "default_adjust")]
     pub adjust: bool,
     /// Form of u2 and Eq. 20d.
     #[serde(default)]
     pub fault_compensation: FaultCompensation,
     /// Upper bound of ρ̂3 for [`FaultCompensation::AppliedBound`] (ρ3 = L/(1−L); 1 allows L ≤ 0.5).
-    #[serde(default = "d_rho3_max")]
+    #[serde(default = "default_rho3_max")]
     pub rho3_max: f64,
     /// Leakage σ3 (1/s) of ρ̂3 for [`FaultCompensation::AppliedBound`].
-    #[serde(default = "d_leak")]
+    #[serde(default = "default_rho3_leak")]
     pub rho3_leak: f64,
 }
 

@@ -24,10 +24,10 @@ use serde::{Deserialize, Serialize};
 /// Number of adapted parameters of the 6-DOF regressor.
 pub const N_PARAMS: usize = 13;
 
-fn d_power() -> u32 {
+fn default_power() -> u32 {
     2
 }
-fn d_a() -> f64 {
+fn default_a() -> f64 {
     1e-3
 }
 
@@ -44,11 +44,11 @@ pub struct RpfSettings {
     /// L_d diagonal (13 entries).
     pub ld: Vec<f64>,
     /// The potential's power N ≥ 2.
-    #[serde(default = "d_power")]
+    #[serde(default = "default_power")]
     pub power: u32,
     /// a of η̇_r = η̇_d − a ΔΞ (not given in the paper; 1e-3 keeps a 0.1 m excursion's demand
     /// near 0.1 m/s with K_p = 2500).
-    #[serde(default = "d_a")]
+    #[serde(default = "default_a")]
     pub a: f64,
 }
 

@@ -7,37 +7,41 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-fn d6() -> f64 {
+// The paper's values (§5.1, Eq. 29–30), the defaults of the trajectories' fields.
+fn ellipse_a() -> f64 {
     6.0
 }
-fn d3() -> f64 {
+fn ellipse_b() -> f64 {
     3.0
 }
-fn d4() -> f64 {
+fn eight_a() -> f64 {
     4.0
 }
-fn d2() -> f64 {
+fn eight_b() -> f64 {
     2.0
 }
-fn d015() -> f64 {
+fn ellipse_omega() -> f64 {
     0.15
 }
-fn d01() -> f64 {
+fn eight_omega() -> f64 {
     0.1
 }
-fn dzr() -> f64 {
+fn yaw_rate() -> f64 {
+    0.1
+}
+fn path_z_ratio() -> f64 {
     -0.2
 }
-fn d075pi() -> f64 {
+fn yaw_exp_amplitude() -> f64 {
     0.75 * PI
 }
-fn d045pi() -> f64 {
+fn yaw_two_step_a1() -> f64 {
     0.45 * PI
 }
-fn d03pi() -> f64 {
+fn yaw_two_step_a2() -> f64 {
     0.3 * PI
 }
-fn d50() -> f64 {
+fn yaw_two_step_t_switch() -> f64 {
     50.0
 }
 
@@ -47,42 +51,42 @@ fn d50() -> f64 {
 pub enum Trajectory {
     /// x_d = a(1 − cos ωt), y_d = b sin ωt, z_d = z_ratio · x_d, angles 0 (§5.1.1: 6, 3, 0.15, −0.2).
     Ellipse {
-        #[serde(default = "d6")]
+        #[serde(default = "ellipse_a")]
         a: f64,
-        #[serde(default = "d3")]
+        #[serde(default = "ellipse_b")]
         b: f64,
-        #[serde(default = "d015")]
+        #[serde(default = "ellipse_omega")]
         omega: f64,
-        #[serde(default = "dzr")]
+        #[serde(default = "path_z_ratio")]
         z_ratio: f64,
     },
     /// x_d = a(1 − cos ωt), y_d = b sin 2ωt, z_d = z_ratio · x_d (§5.1.2: 4, 2, 0.1, −0.2).
     Eight {
-        #[serde(default = "d4")]
+        #[serde(default = "eight_a")]
         a: f64,
-        #[serde(default = "d2")]
+        #[serde(default = "eight_b")]
         b: f64,
-        #[serde(default = "d01")]
+        #[serde(default = "eight_omega")]
         omega: f64,
-        #[serde(default = "dzr")]
+        #[serde(default = "path_z_ratio")]
         z_ratio: f64,
     },
     /// Eq. 29: ψ_d = amplitude (1 − exp(−rate t)) (0.75π, 0.1).
     YawExp {
-        #[serde(default = "d075pi")]
+        #[serde(default = "yaw_exp_amplitude")]
         amplitude: f64,
-        #[serde(default = "d01")]
+        #[serde(default = "yaw_rate")]
         rate: f64,
     },
     /// Eq. 30: ψ_d = a1 (1 − e^{−rate t}) up to t_switch, then a1 + a2 (1 − e^{−rate (t − t_switch)}).
     YawTwoStep {
-        #[serde(default = "d045pi")]
+        #[serde(default = "yaw_two_step_a1")]
         a1: f64,
-        #[serde(default = "d03pi")]
+        #[serde(default = "yaw_two_step_a2")]
         a2: f64,
-        #[serde(default = "d50")]
+        #[serde(default = "yaw_two_step_t_switch")]
         t_switch: f64,
-        #[serde(default = "d01")]
+        #[serde(default = "yaw_rate")]
         rate: f64,
     },
     /// A constant set-point.
@@ -95,38 +99,38 @@ impl Trajectory {
     /// The paper's ellipse (§5.1.1): a = 6 m, b = 3 m, ω = 0.15 rad/s, z_ratio = −0.2.
     pub fn paper_ellipse() -> Self {
         Trajectory::Ellipse {
-            a: d6(),
-            b: d3(),
-            omega: d015(),
-            z_ratio: dzr(),
+            a: ellipse_a(),
+            b: ellipse_b(),
+            omega: ellipse_omega(),
+            z_ratio: path_z_ratio(),
         }
     }
 
     /// The paper's figure eight (§5.1.2): a = 4 m, b = 2 m, ω = 0.1 rad/s, z_ratio = −0.2.
     pub fn paper_eight() -> Self {
         Trajectory::Eight {
-            a: d4(),
-            b: d2(),
-            omega: d01(),
-            z_ratio: dzr(),
+            a: eight_a(),
+            b: eight_b(),
+            omega: eight_omega(),
+            z_ratio: path_z_ratio(),
         }
     }
 
     /// The paper's Eq. 29 yaw reference: amplitude 0.75π rad, rate 0.1 1/s.
     pub fn paper_yaw_exp() -> Self {
         Trajectory::YawExp {
-            amplitude: d075pi(),
-            rate: d01(),
+            amplitude: yaw_exp_amplitude(),
+            rate: yaw_rate(),
         }
     }
 
     /// The paper's Eq. 30 yaw reference: a1 = 0.45π, a2 = 0.3π rad, t_switch = 50 s, rate 0.1 1/s.
     pub fn paper_yaw_two_step() -> Self {
         Trajectory::YawTwoStep {
-            a1: d045pi(),
-            a2: d03pi(),
-            t_switch: d50(),
-            rate: d01(),
+            a1: yaw_two_step_a1(),
+            a2: yaw_two_step_a2(),
+            t_switch: yaw_two_step_t_switch(),
+            rate: yaw_rate(),
         }
     }
 
