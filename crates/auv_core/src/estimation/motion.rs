@@ -48,13 +48,13 @@ pub const ISOLATE_MARGIN: f64 = 2.5;
 pub const ISOLATE_LOSS: f64 = 0.5;
 /// Time (s) the isolation condition must hold.
 pub const PERSIST: f64 = 0.1;
-/// A hypothesis explaining this share of the residual with a loss above [`SUSPECT_LOSS`] holds
+/// A hypothesis explaining this share of the residual with a loss above [`HOLD_LOSS`] holds
 /// the adaptation of the scale and the bias.
-pub const SUSPECT_SHARE: f64 = 0.3;
-/// See [`SUSPECT_SHARE`].
-pub const SUSPECT_LOSS: f64 = 0.3;
+pub const HOLD_SHARE: f64 = 0.3;
+/// See [`HOLD_SHARE`].
+pub const HOLD_LOSS: f64 = 0.3;
 /// Longest hold (s): a suspicion that neither isolates nor clears within it is let go.
-pub const MAX_SUSPECT: f64 = 3.0;
+pub const MAX_HOLD: f64 = 3.0;
 /// Time (s) after an isolation during which no other thruster is isolated: the allocator's
 /// reconfiguration moves the vehicle, and the residual of that transient is not a fault.
 pub const REFRACTORY: f64 = 5.0;
@@ -240,9 +240,9 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             self.d += (tau_hat - model) * self.bias_rate;
         }
         self.suspect = t1 >= self.warmup
-            && e >= SUSPECT_SHARE * self.s_rr
-            && k >= SUSPECT_LOSS
-            && self.suspect_time < MAX_SUSPECT;
+            && e >= HOLD_SHARE * self.s_rr
+            && k >= HOLD_LOSS
+            && self.suspect_time < MAX_HOLD;
         self.suspect_time = if self.suspect {
             self.suspect_time + dt
         } else {
