@@ -37,6 +37,8 @@ pub const LOST_EFFECTIVENESS: f64 = 0.2;
 /// attitude is kept and the position given up first (a vehicle that keeps its attitude can
 /// recover its position; one that rolls over or spins cannot).
 pub const ATTITUDE_PRIORITY: f64 = 10.0;
+/// Ridge of the weighted pseudo-inverse, relative to the largest diagonal of B_eff W B_effᵀ.
+pub const RANK_RIDGE: f64 = 1e-7;
 /// Lowest frequency of the probing signal (Hz).
 pub const PROBE_F0: f64 = 0.07;
 /// Frequency step between thrusters of the probing signal (Hz).
@@ -290,11 +292,15 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
         self.eff = eff;
         self.built_for = eff;
         self.b_eff = SMatrix::from_fn(|i, j| b[(i, j)] * eff[j]);
-        // W B_effᵀ (B_eff W B_effᵀ)⁻¹ with W = diag(ê); a small ridge keeps it defined when
-        // the remaining thrusters lose rank in some DOF
+        // W B_effᵀ (B_eff W B_effᵀ + λI)⁻¹ with W = diag(ê): the weighted minimum-norm
+        // inverse while B_eff has full rank. λ = RANK_RIDGE × the largest diagonal of
+        // B_eff W B_effᵀ bounds the gain (≤ 1/(2√λ)) in directions the remaining thrusters can
+        // barely act in: with λ = 1e-9 absolute, an unattainable demand became 1e6 N commands
         let w = SMatrix::<f64, M, M>::from_diagonal(&eff);
         let bw = self.b_eff * w;
-        let g = bw * self.b_eff.transpose() + SMatrix::<f64, N, N>::identity() * 1e-9;
+        let g0 = bw * self.b_eff.transpose();
+        let lam = RANK_RIDGE * g0.diagonal().max().max(1e-300);
+        let g = g0 + SMatrix::<f64, N, N>::identity() * lam;
         self.pinv_eff = match g.try_inverse() {
             Some(gi) => bw.transpose() * gi,
             None => SMatrix::zeros(),
@@ -443,6 +449,22 @@ mod tests {
             "{got}"
         );
         assert!((out.unattainable[0] - (2000.0 - got[0])).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_rank_deficient_estimate_gives_bounded_commands() {
+        // two horizontal thrusters believed lost: the horizontal plane loses rank
+        let tau = SVector::<f64, 6>::from_column_slice(&[300.0, -200.0, 15.0, 2.0, -3.0, 80.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        for cfg in [AllocationConfig::Weighted, AllocationConfig::constrained()] {
+            let name = cfg.name();
+            let mut a = odin(cfg);
+            a.estimate.effectiveness[0] = 0.0;
+            a.estimate.effectiveness[1] = 0.0;
+            let out = a.allocate(&tau, &lo, &hi);
+            assert!(out.u_star.abs().max() < 5e3, "{name}: {}", out.u_star);
+            assert!(out.degraded, "{name}");
+        }
     }
 
     #[test]
