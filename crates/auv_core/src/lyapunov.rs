@@ -92,6 +92,48 @@ pub fn sgn_eps_and_derivative(z: f64, eps: f64) -> (f64, f64) {
     }
 }
 
+/// V1 = Σᵢ P_{3,ε1,i}(z1,i) (Eq. 11): the first Lyapunov function of the backstepping design,
+/// zero while z1 is inside its region.
+pub fn v1(z1: &[f64], eps1: &[f64], k: f64) -> f64 {
+    z1.iter().zip(eps1).map(|(z, e)| p(3, *z, *e, k)).sum()
+}
+
+/// V̇1 = Σᵢ dP3/dz(z1,i) ż1,i (Eq. 12, in vector form Eq. 14), with dP3/dz = (kP3 + P2) sign(z):
+/// the term whose gradient kP3 + P2 the virtual control α of Eq. 15 is built on.
+pub fn v1_dot(z1: &[f64], z1_dot: &[f64], eps1: &[f64], k: f64) -> f64 {
+    (0..z1.len())
+        .map(|i| dp(3, z1[i], eps1[i], k) * z1_dot[i])
+        .sum()
+}
+
+/// V2 = V1 + Σᵢ P_{2,ε2,i}(z2,i) (Eq. 16).
+pub fn v2(z1: &[f64], z2: &[f64], eps1: &[f64], eps2: &[f64], k: f64) -> f64 {
+    v1(z1, eps1, k)
+        + z2.iter()
+            .zip(eps2)
+            .map(|(z, e)| p(2, *z, *e, k))
+            .sum::<f64>()
+}
+
+/// V̇2 = V̇1 + Σᵢ dP2/dz(z2,i) ż2,i (Eq. 17; Eq. 18 is this with the model of Eq. 7 substituted
+/// for ż2), with dP2/dz = (kP2 + P1) sign(z): the term kP2 + P1 that drives the adaptive laws
+/// of Eq. 20.
+#[allow(clippy::too_many_arguments)]
+pub fn v2_dot(
+    z1: &[f64],
+    z1_dot: &[f64],
+    z2: &[f64],
+    z2_dot: &[f64],
+    eps1: &[f64],
+    eps2: &[f64],
+    k: f64,
+) -> f64 {
+    v1_dot(z1, z1_dot, eps1, k)
+        + (0..z2.len())
+            .map(|i| dp(2, z2[i], eps2[i], k) * z2_dot[i])
+            .sum::<f64>()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -99,6 +141,37 @@ mod tests {
 
     fn fd(f: impl Fn(f64) -> f64, z: f64, h: f64) -> f64 {
         (f(z + h) - f(z - h)) / (2.0 * h)
+    }
+
+    #[test]
+    fn lyapunov_functions_vanish_in_the_region_and_their_rates_match_finite_differences() {
+        let (eps1, eps2, k) = ([0.3, 0.15], [0.5, 0.25], 1.0);
+        assert_eq!(v1(&[0.2, -0.1], &eps1, k), 0.0);
+        assert_eq!(v2(&[0.2, -0.1], &[0.4, 0.2], &eps1, &eps2, k), 0.0);
+        assert!(
+            v1(&[0.5, 0.0], &eps1, k) > 0.0 && v2(&[0.0, 0.0], &[0.0, -0.6], &eps1, &eps2, k) > 0.0
+        );
+        // along z(t) = z0 + t ż: dV/dt at t = 0 against a central difference
+        let (z1, z1d, z2, z2d) = ([0.7, -0.4], [-0.3, 0.8], [-0.9, 0.5], [0.6, 0.2]);
+        let at = |t: f64| {
+            let a = [z1[0] + t * z1d[0], z1[1] + t * z1d[1]];
+            let b = [z2[0] + t * z2d[0], z2[1] + t * z2d[1]];
+            (v1(&a, &eps1, k), v2(&a, &b, &eps1, &eps2, k))
+        };
+        let h = 1e-6;
+        let (p1, p2) = at(h);
+        let (m1, m2) = at(-h);
+        let fd1 = (p1 - m1) / (2.0 * h);
+        let fd2 = (p2 - m2) / (2.0 * h);
+        assert!(
+            (v1_dot(&z1, &z1d, &eps1, k) - fd1).abs() < 1e-6 * (1.0 + fd1.abs()),
+            "{fd1}"
+        );
+        let an2 = v2_dot(&z1, &z1d, &z2, &z2d, &eps1, &eps2, k);
+        assert!(
+            (an2 - fd2).abs() < 1e-6 * (1.0 + fd2.abs()),
+            "{an2} vs {fd2}"
+        );
     }
 
     #[test]
