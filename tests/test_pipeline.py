@@ -132,7 +132,14 @@ def test_blow_up_is_told_apart_from_physical_divergence(case1):
     assert r.status_info["t"] < 0.05
     lit = auvftc.paper_scenario("ellipse-case2-small")
     lit = lit.replace(controller=lit.controller.replace(fault_compensation="literal"))
-    assert auvftc.simulate(lit, log=False).status_info["kind"] in ("numerical", "physical")
+    info = auvftc.simulate(lit, log=False).status_info
+    assert (info["status"], info["kind"]) == ("diverged", "numerical")
+    assert 4.0 < info["t"] < 5.0 and info["quantity"].startswith("u_cmd")
+    # a vehicle 20 km away is beyond the physical position range at once: physical, not numbers
+    away = case1.robust().replace(eta0=(2e4, 0.0, 0.0, 0.0, 0.0, 0.0))
+    info = auvftc.simulate(away, log=False).status_info
+    assert (info["status"], info["kind"]) == ("diverged", "physical"), info
+    assert "position" in info["quantity"]
 
 
 def test_robust_guidance_starts_far_from_the_heading(case1):

@@ -372,7 +372,6 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
         let mut status = Status::Finished;
         let mut steps = 0;
         let noisy = self.eta_noise_std.iter().any(|s| *s > 0.0);
-        let wrap_e = N == 6 || N == 1;
         for k in 0..n_steps {
             let t = k as f64 * dt;
             if k % 2000 == 1999 && interrupt() {
@@ -458,7 +457,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 .sum::<f64>()
                 * dt;
             e2 += applied.norm_squared() * dt;
-            let err = wrap_error(x.eta - eta_d, wrap_e);
+            let err = wrap_error(x.eta - eta_d, true);
             let after = t >= self.t_transient - 1e-9;
             let rec = t >= recovery_from - 1e-9;
             if after {

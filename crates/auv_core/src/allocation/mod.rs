@@ -141,8 +141,6 @@ pub struct Allocation<const N: usize, const M: usize> {
     pub estimate: FaultEstimate<M>,
     /// Thrust capacity per DOF, Σ_j |B_ij| max(|u_min,j|, u_max,j) (N, N·m).
     pub capacity: SVector<f64, N>,
-    /// Effectiveness used for B_eff (0 for lost or stuck thrusters).
-    eff: SVector<f64, M>,
     b_eff: SMatrix<f64, N, M>,
     /// Weighted pseudo-inverse of B_eff (weighted allocator).
     pinv_eff: SMatrix<f64, M, N>,
@@ -221,7 +219,6 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             config,
             estimate: FaultEstimate::healthy(),
             capacity,
-            eff: SVector::repeat(1.0),
             b_eff: b,
             pinv_eff: thrusters.b_pinv,
             tau_stuck: SVector::zeros(),
@@ -286,10 +283,8 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             }
         }
         if (eff - self.built_for).abs().max() <= 1e-3 {
-            self.eff = eff;
             return;
         }
-        self.eff = eff;
         self.built_for = eff;
         self.b_eff = SMatrix::from_fn(|i, j| b[(i, j)] * eff[j]);
         // W B_effᵀ (B_eff W B_effᵀ + λI)⁻¹ with W = diag(ê): the weighted minimum-norm
@@ -344,7 +339,7 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
                 self.refresh();
                 let v = tau - self.tau_stuck;
                 let u_star = self.pinv_eff * v;
-                let (u, it) = self.wls.solve(&v, lo, hi, &self.eff);
+                let (u, it) = self.wls.solve(&v, lo, hi);
                 (u_star, u, it)
             }
         };

@@ -19,6 +19,34 @@ use nalgebra::{SMatrix, SVector};
 /// Penalty factor on the thrust of a lost thruster: drives its command to zero.
 const LOST_PENALTY: f64 = 1e6;
 
+/// The minimum of ½ uᵀHu − cᵀu with the variables of the working set `ws` (≠ 0) held at their
+/// values in `u`: H with those rows and columns replaced by identity rows, solved by Cholesky
+/// (fixed size, no allocation). None if H is not positive definite.
+#[inline]
+fn equality_optimum<const M: usize>(
+    h: &SMatrix<f64, M, M>,
+    c: &SVector<f64, M>,
+    ws: &[i8; M],
+    u: &SVector<f64, M>,
+) -> Option<SVector<f64, M>> {
+    let mut hm = *h;
+    let mut rhs = *c;
+    for i in 0..M {
+        if ws[i] != 0 {
+            rhs -= h.column(i) * u[i];
+        }
+    }
+    for i in 0..M {
+        if ws[i] != 0 {
+            hm.row_mut(i).fill(0.0);
+            hm.column_mut(i).fill(0.0);
+            hm[(i, i)] = 1.0;
+            rhs[i] = u[i];
+        }
+    }
+    Some(hm.cholesky()?.solve(&rhs))
+}
+
 /// Solver state: the problem matrices (rebuilt when B_eff changes) and the warm start.
 #[derive(Clone, Debug)]
 pub struct Wls<const N: usize, const M: usize> {
@@ -65,7 +93,6 @@ impl<const N: usize, const M: usize> Wls<N, M> {
         v: &SVector<f64, N>,
         lo: &SVector<f64, M>,
         hi: &SVector<f64, M>,
-        _eff: &SVector<f64, M>,
     ) -> (SVector<f64, M>, usize) {
         let c = self.bt_wv2 * v;
         let h = &self.h;
@@ -85,24 +112,9 @@ impl<const N: usize, const M: usize> Wls<N, M> {
         let mut iters = 0;
         for it in 1..=self.max_iter {
             iters = it;
-            // equality-constrained optimum with the working set fixed
-            let mut hm = *h;
-            let mut rhs = c;
-            for i in 0..M {
-                if ws[i] != 0 {
-                    rhs -= h.column(i) * u[i];
-                }
-            }
-            for i in 0..M {
-                if ws[i] != 0 {
-                    hm.row_mut(i).fill(0.0);
-                    hm.column_mut(i).fill(0.0);
-                    hm[(i, i)] = 1.0;
-                    rhs[i] = u[i];
-                }
-            }
-            let Some(chol) = hm.cholesky() else { break };
-            let uo = chol.solve(&rhs);
+            let Some(uo) = equality_optimum(h, &c, &ws, &u) else {
+                break;
+            };
             let p = uo - u;
             let mut alpha = 1.0;
             let mut block: Option<(usize, i8)> = None;
@@ -197,17 +209,7 @@ mod tests {
                     _ => 0.0,
                 };
             }
-            let mut hm = s.h;
-            let mut rhs = c - s.h * fixed;
-            for i in 0..M {
-                if ws[i] != 0 {
-                    hm.row_mut(i).fill(0.0);
-                    hm.column_mut(i).fill(0.0);
-                    hm[(i, i)] = 1.0;
-                    rhs[i] = fixed[i];
-                }
-            }
-            let u = hm.cholesky().unwrap().solve(&rhs);
+            let u = equality_optimum(&s.h, &c, &ws, &fixed).unwrap();
             if (0..M).all(|i| u[i] >= lo[i] - 1e-9 && u[i] <= hi[i] + 1e-9) {
                 let j = cost(s, b, v, &u);
                 if j < best.0 {
@@ -233,7 +235,7 @@ mod tests {
                 let v = SVector::<f64, 3>::from_fn(|_, _| rng.random_range(-300.0..300.0));
                 let lo = prev_u.map(|p: f64| (p - 40.0).max(-100.0));
                 let hi = prev_u.map(|p: f64| (p + 40.0).min(100.0));
-                let (u, it) = s.solve(&v, &lo, &hi, &SVector::repeat(1.0));
+                let (u, it) = s.solve(&v, &lo, &hi);
                 max_iter_seen = max_iter_seen.max(it);
                 let want = brute(&s, &b, &v, &lo, &hi);
                 let (jg, jw) = (cost(&s, &b, &v, &u), cost(&s, &b, &v, &want));
@@ -255,8 +257,8 @@ mod tests {
         s.set_b(&b, &SVector::repeat(1.0));
         let v = SVector::<f64, 2>::new(500.0, -50.0);
         let (lo, hi) = (SVector::repeat(-100.0), SVector::repeat(100.0));
-        let (u1, it1) = s.solve(&v, &lo, &hi, &SVector::repeat(1.0));
-        let (u2, it2) = s.solve(&v, &lo, &hi, &SVector::repeat(1.0));
+        let (u1, it1) = s.solve(&v, &lo, &hi);
+        let (u2, it2) = s.solve(&v, &lo, &hi);
         assert!(it1 > 1);
         assert_eq!(it2, 1);
         assert!((u1 - u2).norm() < 1e-12);

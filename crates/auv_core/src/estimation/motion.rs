@@ -133,11 +133,6 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         }
     }
 
-    /// The fitted model scale f and bias d (N, N·m).
-    pub fn fit(&self) -> (f64, SVector<f64, N>) {
-        (self.f, self.d)
-    }
-
     /// One interval from `x0` (at t) to `x1` (at `t1` = t + dt) under the expected thrust
     /// `ubar`.
     pub fn update(
