@@ -92,6 +92,23 @@ def test_dask_local_cluster_gives_the_local_result(scenario, local):
             assert_same(res2, local)
 
 
+def test_dask_worker_processes_give_the_local_result_bit_for_bit(scenario, local):
+    """Across process boundaries: the scenario and dispersions are pickled to two worker
+    processes (each with its own hash seed and its own copy of the extension), their shards
+    come back pickled; every column equals the in-process result to the bit."""
+    import os
+
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            pids = set(client.run(os.getpid).values())
+            assert len(pids) == 2 and os.getpid() not in pids
+            res = monte_carlo(scenario, DISPERSIONS, n_runs=8, seed=11, client=client,
+                              chunk_size=3, progress=False)
+            assert_same(res, local)
+
+
 def _loop(scenario, dispersions, seed, n) -> list[Any]:
     out = []
     for i in range(n):

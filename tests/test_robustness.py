@@ -9,6 +9,7 @@ import os
 import signal
 import threading
 import time
+import warnings
 from typing import Any, Dict
 
 import numpy as np
@@ -167,12 +168,16 @@ OK_ERRORS = (auvftc.ParameterError, auvftc.ScenarioError, auvftc.SingularityErro
              auvftc.UnsupportedError)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mass=anyfloat, eps=anyfloat, g2=anyfloat, k=st.floats(0.01, 100), dt=anyfloat,
        unc=anyfloat, pitch=st.floats(-3.2, 3.2), u_max=anyfloat, rate=anyfloat,
        onset=anyfloat)
-def test_random_scenarios_return_a_result_or_raise_cleanly(mass, eps, g2, k, dt, unc, pitch,
-                                                           u_max, rate, onset) -> None:
+def test_random_input_over_the_whole_float_range_is_refused_or_run(mass, eps, g2, k, dt, unc,
+                                                                   pitch, u_max, rate,
+                                                                   onset) -> None:
+    """Validation fuzz: any float anywhere gives a named error or a run with a status. Most of
+    these draws are refused at the boundary; the physically meaningful property test below is
+    the one that reaches the simulation."""
     try:
         sc = BASE.replace(
             vehicle=BASE.vehicle.replace(mass=mass),
@@ -189,16 +194,132 @@ def test_random_scenarios_return_a_result_or_raise_cleanly(mass, eps, g2, k, dt,
         assert r.status_info["quantity"] and r.status_info["t"] >= 0.0
 
 
+# Physically meaningful draws (ODIN, the paper's ellipse): every example is a valid scenario
+# that simulates; `STEPS_SIMULATED` records how far each got (the share reaching >= 100 steps is
+# asserted in `test_the_property_examples_reach_the_simulation`).
+STEPS_SIMULATED: list = []
+FAULTS = st.one_of(
+    st.builds(auvftc.NoFault),
+    st.builds(auvftc.Eq26, onset=st.floats(0.0, 3.0)),
+    st.builds(auvftc.Eq27, onset=st.floats(0.0, 3.0), final=st.floats(0.1, 0.95),
+              tau=st.floats(0.1, 10.0)),
+    st.builds(auvftc.TotalFailure, onset=st.floats(0.0, 3.0)),
+    st.builds(auvftc.ConstantLoss, onset=st.floats(0.0, 3.0), k_loss=st.floats(0.0, 1.0)),
+    st.builds(auvftc.Stuck, onset=st.floats(0.0, 3.0), value=st.floats(-400.0, 400.0)))
+CONTROLLERS = st.one_of(
+    st.builds(lambda eps, g1, g2, k: BASE.controller.replace(
+        eps1=tuple(eps * np.array([1, 1, 1, 0.5, 0.5, 0.5])), g1=g1, g2=g2, k=k),
+        st.floats(0.05, 0.5), st.floats(0.5, 5.0), st.floats(1.0, 20.0), st.floats(0.2, 5.0)),
+    st.builds(lambda w: auvftc.ComputedTorque.for_dof(6, omega_c=w), st.floats(0.5, 3.0)),
+    st.just(auvftc.RegionPotential()))
+PIPELINES = st.sampled_from([
+    {}, {"allocation": "pseudo_inverse"}, {"allocation": "constrained"},
+    {"allocation": "weighted", "fault_estimation": "oracle"},
+    {"allocation": "constrained", "fault_estimation": "thruster_feedback"},
+    {"allocation": "constrained", "fault_estimation": "motion"}])
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(dt=st.sampled_from([0.005, 0.01, 0.02]), t_final=st.floats(2.0, 4.0),
+       mass_scale=st.floats(0.8, 1.25), unc=st.floats(0.5, 1.0),
+       offset=st.lists(st.floats(-0.5, 0.5), min_size=3, max_size=3),
+       angles=st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3),
+       u_max=st.floats(60.0, 400.0), rate=st.floats(50.0, 2000.0),
+       thruster=st.integers(0, 7), fault=FAULTS, controller=CONTROLLERS,
+       pipeline=PIPELINES, current=st.booleans(), seed=st.integers(0, 2**31))
+def test_physical_random_scenarios_simulate_and_keep_their_invariants(
+        dt, t_final, mass_scale, unc, offset, angles, u_max, rate, thruster, fault, controller,
+        pipeline, current, seed) -> None:
+    """What must hold for every physically meaningful run: a status (finished at t_final, or
+    diverged with the quantity and the time), a finite log, the thrusters' amplitude and rate
+    limits respected by the delivered thrust, and a summary that agrees with the log."""
+    sc = BASE.replace(
+        vehicle=BASE.vehicle.replace(mass=BASE.vehicle.mass * mass_scale),
+        controller=controller, dt=dt, t_final=t_final, uncertainty=unc, seed=seed,
+        eta0=tuple(offset) + tuple(angles), t_transient=1.0,
+        thrusters=BASE.thrusters.with_limits(u_max, rate),
+        current=BASE.current.replace(enabled=current), **pipeline,
+    ).with_fault(thruster, fault)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", auvftc.MetricWarning)
+        r = auvftc.simulate(sc)
+    n = len(r.t)
+    STEPS_SIMULATED.append(n)
+    s = r.summary
+    assert s["steps"] == n
+    n_steps = round(t_final / dt)
+    if r.status == "finished":
+        assert n == n_steps
+    else:
+        assert r.status == "diverged", r.status
+        info = r.status_info
+        assert info["quantity"] and info["kind"] in ("physical", "numerical"), info
+        assert 0.0 < info["t"] <= t_final + dt and n <= n_steps
+    for name, a in r.arrays.items():
+        assert np.all(np.isfinite(a)), name
+    u = r.u_applied
+    lo, hi = np.array(sc.thrusters.u_min), np.array(sc.thrusters.u_max)
+    assert np.all(u >= lo - 1e-9) and np.all(u <= hi + 1e-9)
+    # rate limits: every thruster but a stuck one (its thrust jumps to the stuck value)
+    free = [i for i in range(8) if not (i == thruster and isinstance(fault, auvftc.Stuck))]
+    du = np.diff(np.vstack([np.zeros(8), u]), axis=0)[:, free]
+    assert np.all(du <= np.array(sc.thrusters.rate_max)[free] * dt * (1 + 1e-9) + 1e-9)
+    assert np.all(du >= np.array(sc.thrusters.rate_min)[free] * dt * (1 + 1e-9) - 1e-9)
+    assert s["max_abs_u_applied"] == np.abs(u).max()
+    assert s["max_abs_u_cmd"] == np.abs(r.u_cmd).max()
+    assert s["energy_abs32"] == pytest.approx(np.sum(np.abs(u) ** 1.5) * dt, rel=1e-9)
+    after = r.t >= sc.t_transient - 1e-9
+    inside = np.all(np.abs(r.z1) <= np.array(sc.controller.region), axis=1) if len(
+        sc.controller.region) else None
+    if inside is not None:
+        assert s["in_region_after"] == bool(
+            r.status == "finished" and after.any() and inside[after].all())
+
+
+def test_the_property_examples_reach_the_simulation() -> None:
+    """At least 80 % of the property test's examples simulate >= 100 control steps."""
+    if len(STEPS_SIMULATED) < 50:
+        STEPS_SIMULATED.clear()
+        test_physical_random_scenarios_simulate_and_keep_their_invariants()
+    steps = np.array(STEPS_SIMULATED)
+    share = float(np.mean(steps >= 100))
+    print(f"{len(steps)} examples, {share:.0%} simulated >= 100 steps, median {np.median(steps)}")
+    assert share >= 0.8, (share, steps)
+
+
 @settings(max_examples=300, deadline=None)
 @given(st.lists(anyfloat, min_size=6, max_size=6), st.lists(anyfloat, min_size=6, max_size=6),
        st.lists(finite, min_size=6, max_size=6))
 def test_random_states_in_the_plant_derivative(eta, nu, tau) -> None:
+    """Any state: a finite derivative, or a named error (a non-finite input, pitch at +-90 deg,
+    or a state whose derivative overflows float64) - never an inf or a NaN handed back."""
     vj = json.dumps(auvftc.Fossen6Vehicle.odin().to_dict())
     try:
         out = _core.plant_derivative(vj, np.array(eta), np.array(nu), np.array(tau), np.zeros(3))
     except OK_ERRORS:
         return
-    assert out.shape == (12,)
+    assert out.shape == (12,) and np.all(np.isfinite(out)), (eta, nu, out)
+
+
+def test_a_state_whose_derivative_overflows_is_a_named_error() -> None:
+    vj = json.dumps(auvftc.Fossen6Vehicle.odin().to_dict())
+    nu = np.array([1e200, 0, 0, 0, 0, 0])
+    with pytest.raises(auvftc.ParameterError, match=r"`nu`.*nu_dot\[0\] = -?inf.*overflow"):
+        _core.plant_derivative(vj, np.zeros(6), nu, np.zeros(6), np.zeros(3))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-50.0, 50.0), min_size=3, max_size=3),
+       st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3),
+       st.lists(st.floats(-5.0, 5.0), min_size=6, max_size=6),
+       st.lists(st.floats(-500.0, 500.0), min_size=6, max_size=6))
+def test_physical_states_have_a_finite_derivative(pos, angles, nu, tau) -> None:
+    """Physically meaningful states (|pitch| < 86 deg, speeds up to 5 m/s, 5 rad/s) always
+    have a finite derivative."""
+    vj = json.dumps(auvftc.Fossen6Vehicle.odin().to_dict())
+    out = _core.plant_derivative(vj, np.array(pos + angles), np.array(nu), np.array(tau),
+                                 np.zeros(3))
+    assert out.shape == (12,) and np.all(np.isfinite(out))
 
 
 # -- the TOML reader, fuzzed -----------------------------------------------------------------
@@ -261,27 +382,106 @@ def test_exponential_blow_up_stops_with_a_status() -> None:
     assert all(np.all(np.isfinite(v)) for v in r.arrays.values())
 
 
-def _interrupt_after(seconds: float) -> threading.Timer:
-    timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    return timer
+LATENCY = 0.25  # s: from the SIGINT to the KeyboardInterrupt in the caller
 
 
-@pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
-def test_ctrl_c_returns_control_promptly() -> None:
-    long = auvftc.paper_scenario("ellipse-case1").replace(t_final=1e5)  # ~10^7 steps, ~20 s
+def _latency_of_ctrl_c(call: Any, after: float = 0.3) -> float:
+    """Send SIGINT `after` seconds into `call()`; return the seconds from the signal to the
+    KeyboardInterrupt reaching the caller (fails if `call` returns first)."""
     # a process started in the background of a non-interactive shell inherits SIGINT ignored,
     # and then Python installs no KeyboardInterrupt handler: install it for this test
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    sent: list = []
+
+    def fire() -> None:
+        sent.append(time.perf_counter())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    timer = threading.Timer(after, fire)
     try:
-        t0 = time.perf_counter()
-        timer = _interrupt_after(0.3)
+        timer.start()
         with pytest.raises(KeyboardInterrupt):
-            auvftc.simulate(long, log=False)
-        timer.cancel()
-        assert time.perf_counter() - t0 < 2.0
+            call()
+        caught = time.perf_counter()
     finally:
+        timer.cancel()
         signal.signal(signal.SIGINT, previous)
+    assert sent, "the call returned before the signal"
+    return caught - sent[0]
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
+def test_ctrl_c_stops_a_simulation_within_a_quarter_second() -> None:
+    long = auvftc.paper_scenario("ellipse-case1").replace(t_final=1e5)  # ~10^7 steps, ~20 s
+    latency = _latency_of_ctrl_c(lambda: auvftc.simulate(long, log=False))
+    assert latency < LATENCY, latency
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
+def test_ctrl_c_stops_a_monte_carlo_batch_within_a_quarter_second() -> None:
+    from auvftc.montecarlo import Uniform, monte_carlo
+
+    sc = auvftc.paper_scenario("ellipse-case1").replace(t_final=200.0)
+    latency = _latency_of_ctrl_c(lambda: monte_carlo(
+        sc, [Uniform("uncertainty", 0.5, 1.0)], n_runs=10_000, threads=2, progress=False))
+    assert latency < LATENCY, latency
+
+
+@pytest.mark.skipif(os.name != "posix", reason="needs SIGINT")
+def test_ctrl_c_stops_a_plant_stepped_in_bulk_within_a_quarter_second() -> None:
+    plant = auvftc.Plant(auvftc.paper_scenario("ellipse-case1"))
+    u = np.zeros(8)
+    latency = _latency_of_ctrl_c(lambda: plant.step_n(np.tile(u, (2_000_000, 1))))
+    assert latency < LATENCY, latency
+
+
+def _interrupted(monkeypatch, module: Any, name: str) -> None:
+    """Make `module.name` (a writer) write a few bytes to its file, then raise Ctrl-C."""
+    def partial(f: Any, *args: Any, **kwargs: Any) -> None:
+        if isinstance(f, (str, os.PathLike)):
+            with open(f, "wb") as g:
+                g.write(b"PK\x03\x04 partial")
+        else:
+            f.write(b"PK\x03\x04 partial" if "b" in getattr(f, "mode", "wb") else "partial")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(module, name, partial)
+
+
+def test_an_interrupted_overwrite_through_the_public_writers_keeps_the_old_file(
+        tmp_path, monkeypatch) -> None:
+    """Result.save and MonteCarloResult.save (csv, npz) over an existing file, interrupted in
+    the middle of the write: the old file is still there, byte for byte, and loads; nothing
+    else is left in the folder. An uninterrupted save then replaces it."""
+    from auvftc import results as results_mod
+    from auvftc.montecarlo import Uniform, monte_carlo
+    from auvftc.montecarlo import result as mc_result
+
+    sc = auvftc.paper_scenario("ellipse-case1").replace(t_final=2.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", auvftc.MetricWarning)
+        r1, r2 = auvftc.simulate(sc), auvftc.simulate(sc.replace(seed=sc.seed + 1))
+        mc1, mc2 = (monte_carlo(sc, [Uniform("uncertainty", 0.5, 1.0)], n_runs=4, seed=s,
+                                progress=False) for s in (1, 2))
+    cases = [(r1, r2, "run.npz", results_mod.np, "savez_compressed"),
+             (mc1, mc2, "study.npz", mc_result.np, "savez_compressed"),
+             (mc1, mc2, "study.csv", mc_result, "_write_csv")]
+    for old, new, name, module, attr in cases:
+        path = old.save(tmp_path / name)
+        before = path.read_bytes()
+        with monkeypatch.context() as m:
+            _interrupted(m, module, attr)
+            with pytest.raises(KeyboardInterrupt):
+                new.save(path)
+        assert path.read_bytes() == before, name
+        assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+            p for _, _, p, _, _ in cases[:cases.index((old, new, name, module, attr)) + 1])
+        new.save(path)
+        assert path.read_bytes() != before, name
+    assert np.array_equal(auvftc.Result.load(tmp_path / "run.npz").eta, r2.eta)
+    back = auvftc.montecarlo.MonteCarloResult.load(tmp_path / "study.npz")
+    assert np.array_equal(back["samples"], mc2["samples"])
+    assert not np.array_equal(back["samples"], mc1["samples"])
 
 
 def test_interrupted_write_leaves_no_file(tmp_path) -> None:

@@ -728,6 +728,21 @@ pub fn plant_derivative(
         )?;
         let mut out: Vec<f64> = d.eta.iter().cloned().collect();
         out.extend(d.nu.iter());
+        // a finite state can still overflow f64 (e.g. |nu| ~ 1e200 squared in the damping):
+        // that is an error naming the state, never an inf or NaN handed back
+        if let Some(i) = out.iter().position(|x| !x.is_finite()) {
+            let part = if i < N { "eta_dot" } else { "nu_dot" };
+            return Err(AuvError::invalid(
+                "nu",
+                format!("{nu:?} (with eta = {eta:?}, tau = {tau:?})"),
+                format!(
+                    "a state whose derivative is finite in float64 ({part}[{}] = {}: the \
+                     magnitudes overflow)",
+                    i % N,
+                    out[i]
+                ),
+            ));
+        }
         Ok(out)
     }
     match vehicle {

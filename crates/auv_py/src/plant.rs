@@ -10,6 +10,9 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// Intervals `step_n` steps between two looks at Ctrl-C (about 4 ms at 1 µs a step).
+const STEP_N_CHUNK: usize = 4096;
+
 /// (obs, t, ok) of a Gymnasium vector step.
 type ObsOut<'py> = (
     Bound<'py, PyArray2<f32>>,
@@ -167,15 +170,32 @@ impl PlantSession {
         let src = u_block.as_slice()?;
         let w = self.inner.width();
         let rows = src.len() / m.max(1);
-        let p = &mut self.inner;
-        let (out, done) = py.detach(|| {
-            guarded(|| {
-                let mut out = vec![0.0; rows * w];
-                let done = p.step_n(src, &mut out)?;
-                out.truncate(done * w);
-                Ok::<_, auv_core::AuvError>((out, done))
-            })
+        let mut out: Vec<f64> = guarded(|| {
+            auv_core::memory::vec_with_capacity(
+                rows * w,
+                "the states of step_n",
+                "step the plant in smaller blocks",
+            )
         })?;
+        out.resize(rows * w, 0.0);
+        // stepped in chunks without the GIL; Ctrl-C is looked at between chunks (a chunk is
+        // a few ms), and the plant keeps the intervals already stepped
+        let mut done = 0;
+        while done < rows {
+            let n = STEP_N_CHUNK.min(rows - done);
+            let p = &mut self.inner;
+            let (src_c, out_c) = (
+                &src[done * m..(done + n) * m],
+                &mut out[done * w..(done + n) * w],
+            );
+            let k = py.detach(|| guarded(|| p.step_n(src_c, out_c)))?;
+            done += k;
+            if k < n {
+                break;
+            }
+            py.check_signals()?;
+        }
+        out.truncate(done * w);
         Ok(PyArray1::from_vec(py, out).reshape([done, w])?)
     }
 
