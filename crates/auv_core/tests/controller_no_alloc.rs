@@ -12,9 +12,17 @@ struct Counting;
 
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Set on the thread whose allocations are counted: the test harness's own threads
+    /// allocate now and then (seen under load: 3 vs 7 in a run), and they are not the law's.
+    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        if COUNTED.try_with(|c| c.get()).unwrap_or(false) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -75,7 +83,9 @@ fn allocations_with(t_final: f64, example: bool, allocating: bool) -> usize {
         }
     }
     let before = ALLOCS.load(Ordering::Relaxed);
+    COUNTED.with(|c| c.set(true));
     let (s, _) = sim.run(false, &|| false).unwrap();
+    COUNTED.with(|c| c.set(false));
     let n = ALLOCS.load(Ordering::Relaxed) - before;
     assert_eq!(s.status.name(), "finished");
     n
