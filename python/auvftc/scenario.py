@@ -583,7 +583,8 @@ class FaultEstimation(_Data):
     thrust, with noise_std (N) and delay (s); window (s) of the fit) or "motion" (from the
     vehicle's motion alone, the current estimated with the model factor; window (s) of the
     hypotheses' fit, default 1; bias_window (s) of the slow bias, default 20; excitation:
-    amplitude of the null-space probing signal as a fraction of the thrust limits, default 0).
+    amplitude of the null-space probing signal as a fraction of the thrust limits, 0..0.5,
+    default 0: 0.25-0.6 Hz sinusoids that move the thrusters and leave the wrench unchanged).
     None for a setting means the core's default. ``FaultEstimation()`` is the recommended
     "thruster_feedback" (it needs a measurement of each thruster's thrust, e.g. from its RPM;
     "motion" needs none but does not yet reach its targets, see ``docs/ftc.md``).

@@ -40,9 +40,9 @@ pub const ATTITUDE_PRIORITY: f64 = 10.0;
 /// Ridge of the weighted pseudo-inverse, relative to the largest diagonal of B_eff W B_effᵀ.
 pub const RANK_RIDGE: f64 = 1e-7;
 /// Lowest frequency of the probing signal (Hz).
-pub const PROBE_F0: f64 = 0.07;
+pub const PROBE_F0: f64 = 0.25;
 /// Frequency step between thrusters of the probing signal (Hz).
-pub const PROBE_DF: f64 = 0.029;
+pub const PROBE_DF: f64 = 0.05;
 
 fn default_regularization() -> f64 {
     1e-9
@@ -155,6 +155,8 @@ pub struct Allocation<const N: usize, const M: usize> {
     null_proj: SMatrix<f64, M, M>,
     dt: f64,
     step: u64,
+    /// Share of the probe used at the last step (pseudo-inverse and weighted allocators).
+    sigma: f64,
 }
 
 impl<const N: usize, const M: usize> Allocation<N, M> {
@@ -228,6 +230,7 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             null_proj: SMatrix::zeros(),
             dt: 1.0,
             step: 0,
+            sigma: 0.0,
             thrusters,
         };
         a.refresh();
@@ -253,7 +256,7 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
         let t = self.step as f64 * self.dt;
         let s = SVector::<f64, M>::from_fn(|j, _| {
             let f = PROBE_F0 + PROBE_DF * j as f64;
-            self.excitation[j] * (std::f64::consts::TAU * f * t + 1.3 * j as f64).sin()
+            self.excitation[j] * (std::f64::consts::TAU * f * t).sin()
         });
         self.null_proj * s
     }
@@ -320,6 +323,7 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
         hi: &SVector<f64, M>,
     ) -> AllocationOutput<N, M> {
         let clip = |u: &SVector<f64, M>| u.zip_zip_map(lo, hi, |x, l, h| x.max(l).min(h));
+        let probing = !self.is_paper() && self.excitation.iter().any(|e| *e > 0.0);
         let (u_star, mut u, iterations) = match self.config {
             AllocationConfig::Paper => {
                 let u_star = self.thrusters.b_pinv * tau;
@@ -339,12 +343,42 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
                 self.refresh();
                 let v = tau - self.tau_stuck;
                 let u_star = self.pinv_eff * v;
-                let (u, it) = self.wls.solve(&v, lo, hi);
+                // the probe is the solver's desired thrust: it is followed where the window
+                // leaves room, and the wrench is kept first
+                let (u, it) = if probing {
+                    self.wls.solve_toward(&v, &self.probe(), lo, hi)
+                } else {
+                    self.wls.solve(&v, lo, hi)
+                };
                 (u_star, u, it)
             }
         };
-        if !self.is_paper() && self.excitation.iter().any(|e| *e > 0.0) {
-            u = clip(&(u + self.probe()));
+        if probing {
+            if !matches!(self.config, AllocationConfig::Constrained { .. }) {
+                // u = u* + σ p with the largest σ ∈ [0, 1] that keeps u* + σ p in the window
+                // (each thruster's bounds give an interval of σ): p is in the null space of
+                // B_eff, so the wrench is that of u*. Without such a σ (u* itself outside the
+                // window), the previous σ, clipped. (Clipping u* + p instead turned the probe
+                // into a wrench of up to 4 N a step, which the closed loop amplified.)
+                let p = self.probe();
+                let (mut a, mut b) = (0.0f64, 1.0f64);
+                for j in 0..M {
+                    let (l, h) = (lo[j] - u_star[j], hi[j] - u_star[j]);
+                    if p[j].abs() < 1e-12 {
+                        if l > 1e-9 || h < -1e-9 {
+                            (a, b) = (1.0, 0.0);
+                        }
+                    } else {
+                        let (x, y) = (l / p[j], h / p[j]);
+                        a = a.max(x.min(y));
+                        b = b.min(x.max(y));
+                    }
+                }
+                if a <= b {
+                    self.sigma = b;
+                }
+                u = clip(&(u_star + p * self.sigma));
+            }
             self.step += 1;
         }
         let delivered = if self.is_paper() {
@@ -459,6 +493,56 @@ mod tests {
             let out = a.allocate(&tau, &lo, &hi);
             assert!(out.u_star.abs().max() < 5e3, "{name}: {}", out.u_star);
             assert!(out.degraded, "{name}");
+        }
+    }
+
+    #[test]
+    fn the_probe_moves_the_thrusters_but_not_the_wrench_inside_the_rate_window() {
+        // 60 s of steps at T = 0.01 s with ODIN's rate limit (100 N/s: 1 N per step): the
+        // window is narrow, the probe (5 % of 200 N, 0.25–0.6 Hz) must fit in it or shrink.
+        // Clipping u + probe to the window (the earlier form) turned the probe into a wrench
+        // of up to 4 N in one step, and the closed loop amplified it.
+        let tau = |k: usize| {
+            let t = k as f64 * 0.01;
+            SVector::<f64, 6>::from_column_slice(&[
+                40.0 * (0.2 * t).sin(),
+                -20.0 + 5.0 * (0.1 * t).cos(),
+                15.0,
+                1.0,
+                -2.0,
+                6.0 * (0.3 * t).sin(),
+            ])
+        };
+        for cfg in [AllocationConfig::Weighted, AllocationConfig::constrained()] {
+            let name = cfg.name();
+            let mut plain = odin(cfg.clone());
+            let mut probed = odin(cfg);
+            probed.set_excitation(0.05, 0.01);
+            let lim = ThrusterLimits::symmetric(200.0, 100.0).unwrap();
+            let (mut up, mut uq) = (SVector::<f64, 8>::zeros(), SVector::<f64, 8>::zeros());
+            let mut largest_difference = 0.0f64;
+            for k in 0..6000 {
+                let (lo, hi) = lim.window(&uq, 0.01);
+                let out = probed.allocate(&tau(k), &lo, &hi);
+                assert!(
+                    (0..8).all(|i| out.u[i] >= lo[i] - 1e-9 && out.u[i] <= hi[i] + 1e-9),
+                    "{name}: window"
+                );
+                uq = out.u;
+                let (lo, hi) = lim.window(&up, 0.01);
+                up = plain.allocate(&tau(k), &lo, &hi).u;
+                if k > 300 {
+                    // what the allocator without the probe misses, and no more
+                    let b = &probed.thrusters.b;
+                    let (eq, ep) = ((b * uq - tau(k)).norm(), (b * up - tau(k)).norm());
+                    assert!(eq < ep + 1e-4, "{name} step {k}: wrench error {eq} vs {ep}");
+                }
+                largest_difference = largest_difference.max((uq - up).abs().max());
+            }
+            assert!(
+                largest_difference > 5.0,
+                "{name}: the probe moved the thrusters by {largest_difference} N only"
+            );
         }
     }
 

@@ -95,6 +95,32 @@ impl<const N: usize, const M: usize> Wls<N, M> {
         hi: &SVector<f64, M>,
     ) -> (SVector<f64, M>, usize) {
         let c = self.bt_wv2 * v;
+        self.solve_c(&c, lo, hi)
+    }
+
+    /// As [`Wls::solve`] with a desired thrust `u_d` in the regulariser,
+    /// min ‖W_v (B u − v)‖² + ε ‖W_u (u − u_d)‖² (Härkegård 2002, Eq. 4; `wls_alloc`'s `ud`):
+    /// with u_d in the null space of B and the window wide enough, the solution is the
+    /// minimum-norm one plus u_d, and the wrench is unchanged.
+    pub fn solve_toward(
+        &mut self,
+        v: &SVector<f64, N>,
+        u_d: &SVector<f64, M>,
+        lo: &SVector<f64, M>,
+        hi: &SVector<f64, M>,
+    ) -> (SVector<f64, M>, usize) {
+        let c = self.bt_wv2 * v + u_d.component_mul(&self.wu2) * self.eps;
+        self.solve_c(&c, lo, hi)
+    }
+
+    /// The active-set iterations for the linear term `c` of the QP.
+    fn solve_c(
+        &mut self,
+        c: &SVector<f64, M>,
+        lo: &SVector<f64, M>,
+        hi: &SVector<f64, M>,
+    ) -> (SVector<f64, M>, usize) {
+        let c = *c;
         let h = &self.h;
         let mut u = self.u;
         let mut ws = self.ws;
