@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Dict
+from typing import Any, Dict, Tuple
 
 import numpy as np
 import pytest
@@ -12,10 +12,29 @@ from auvftc import oracle as ref
 
 
 def ref_plant(vehicle: Any) -> Any:
-    """The reference plant of a package vehicle."""
+    """The reference plant of a package vehicle, built from the core's values (for vehicles
+    the oracle has no preset of; paper scenarios use :func:`ref_paper_vehicle`)."""
     d = vehicle.to_dict()
     kind = d.pop("kind")
     return ref.Fossen6(d) if kind == "fossen6" else ref.Yaw1(d)
+
+
+def ref_paper_vehicle(sc: Any) -> Any:
+    """The oracle's OWN plant for a paper scenario (not the core's preset): ODIN
+    (``oracle.odin()``) for the 6-DOF runs, Beaver 2 (``oracle.beaver2()``) scaled by
+    1 / BEAVER_UNCERTAINTY as ``paper._beaver`` builds its true plant, for the yaw runs."""
+    from auvftc.paper import BEAVER_UNCERTAINTY
+
+    if sc.vehicle.KIND == "fossen6":
+        return ref.Fossen6(ref.odin())
+    return ref.Yaw1(ref.beaver2()).scaled(1.0 / BEAVER_UNCERTAINTY)
+
+
+def ref_paper_thrusters(sc: Any) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
+    """The oracle's OWN thruster matrix and limits for a paper scenario's vehicle."""
+    if sc.vehicle.KIND == "fossen6":
+        return ref.odin_B(), ref.odin_limits()
+    return ref.beaver2_B(), ref.beaver2_limits()
 
 
 def ref_limits(th: auvftc.Thrusters) -> Dict[str, np.ndarray]:

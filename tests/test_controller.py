@@ -9,16 +9,17 @@ import pytest
 import auvftc
 from auvftc import _core
 from auvftc import oracle as ref
-from conftest import ref_limits, ref_plant, ref_settings, ref_trajectory
+from conftest import ref_paper_thrusters, ref_paper_vehicle, ref_settings, ref_trajectory
 
 TABLE_RUNS = ["ellipse-case1", "ellipse-case2", "ellipse-case3", "ellipse-case2-small",
               "eight-case2", "eight-case2-small"]
 
 
 def _reference_controller(sc: auvftc.Scenario) -> ref.BacksteppingController:
-    nominal = ref_plant(sc.vehicle).scaled(sc.uncertainty)
-    return ref.BacksteppingController(ref_settings(sc.controller), nominal,
-                                      np.array(sc.thrusters.b), sc.dt, ref_limits(sc.thrusters),
+    """The oracle's controller on the oracle's OWN vehicle and thrusters (not the core's)."""
+    nominal = ref_paper_vehicle(sc).scaled(sc.uncertainty)
+    b, limits = ref_paper_thrusters(sc)
+    return ref.BacksteppingController(ref_settings(sc.controller), nominal, b, sc.dt, limits,
                                       eta_d0=ref_trajectory(sc.trajectory)(0.0))
 
 
@@ -26,12 +27,14 @@ def _reference_controller(sc: auvftc.Scenario) -> ref.BacksteppingController:
 @pytest.mark.parametrize("name", ["ellipse-case2", "beaver-yaw1-eq27"])
 def test_controller_steps_match_reference(name, variant):
     """Feed the same measured states to the Rust and the numpy controller: every output agrees
-    to 1e-9 at every step (including the adaptive states and the Eq. 24 adjustment)."""
+    to 1e-9 at every step of a 30 s run, the faults from 20 s included (the adaptive states
+    and the Eq. 24 adjustment too)."""
     sc = auvftc.paper_scenario(name)
     sc = sc.replace(controller=sc.controller.replace(fault_compensation=variant), t_final=30.0,
                     eta_noise_std=())
     run = auvftc.simulate(sc)
-    checked = set(np.arange(0, len(run.t), 7)[:300].tolist())
+    assert len(run.t) == 3000 and any(f.to_dict()["kind"] != "none" for f in sc.faults)
+    checked = set(range(len(run.t)))
     u_prev = np.vstack([np.zeros(sc.n_thrusters), run.u_applied[:-1]])
     # replay every step (the controller state evolves through all of them)
     rep = _core.replay_controller(sc.to_json(), run.t, run.eta, run.nu, u_prev)
@@ -43,6 +46,7 @@ def test_controller_steps_match_reference(name, variant):
         o = ctrl.step(run.t[k], run.eta[k], run.nu[k], traj(run.t[k]), u_prev[k])
         if k in checked:
             outs.append((k, o))
+    assert len(outs) == len(run.t)
     for k, o in outs:
         for key_r, key_p in (("u_star", "u_cmd"), ("u", "u"), ("z1", "z1"), ("z2", "z2"),
                              ("alpha", "alpha"), ("eta_R", "eta_R"), ("eta_d_adj", "eta_d_adj")):
@@ -53,17 +57,25 @@ def test_controller_steps_match_reference(name, variant):
         assert abs(rep["phi"][k] - o["phi"]) <= 1e-9 * (1 + abs(o["phi"]))
 
 
-def test_closed_loop_matches_reference_over_a_short_run():
-    sc = auvftc.paper_scenario("ellipse-case2").replace(t_final=3.0)
+def test_closed_loop_matches_reference_over_the_whole_run():
+    """The whole closed loop, the oracle on its own ODIN and thrusters, over the whole 100 s
+    of ellipse case 2: the thruster-1 fault (Eq. 26, ramp to 50 s then sine) and the loss of
+    thruster 5 from 20 s. Measured: 1.5e-14 relative in eta, 1e-11 N in u_applied."""
+    sc = auvftc.paper_scenario("ellipse-case2")
+    assert sc.t_final == 100.0
     run = auvftc.simulate(sc)
+    plant = ref_paper_vehicle(sc)
+    b, limits = ref_paper_thrusters(sc)
     want = ref.simulate_closed_loop(
-        ref_plant(sc.vehicle), ref_plant(sc.vehicle).scaled(sc.uncertainty),
-        ref_settings(sc.controller), ref_trajectory(sc.trajectory),
-        np.concatenate([sc.eta0, np.zeros(6)]), sc.dt, sc.t_final, ref_limits(sc.thrusters),
-        np.array(sc.thrusters.b), [p.to_dict() for p in sc.faults], run.current)
+        plant, plant.scaled(sc.uncertainty), ref_settings(sc.controller),
+        ref_trajectory(sc.trajectory), np.concatenate([sc.eta0, np.zeros(6)]), sc.dt,
+        sc.t_final, limits, b, [p.to_dict() for p in sc.faults], run.current)
+    assert np.any(want["K"][:, 4] == 1.0) and np.any(want["K"][:, 0] > 0.05)
+    assert len(run.t) == len(want["t"]) == 10000
     scale = np.max(np.abs(want["eta"]), axis=0) + 1e-3
-    assert np.max(np.abs(run.eta - want["eta"]) / scale) < 1e-6
-    np.testing.assert_allclose(run.u_applied, want["u_applied"], rtol=1e-6, atol=1e-6)
+    assert np.max(np.abs(run.eta - want["eta"]) / scale) < 1e-10
+    np.testing.assert_allclose(run.u_applied, want["u_applied"], rtol=1e-9, atol=1e-8)
+    np.testing.assert_allclose(run.z1, want["z1"], rtol=0, atol=1e-9)
 
 
 def test_ellipse_case1_reaches_region_after_10s_and_holds_it_to_100s():

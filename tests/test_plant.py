@@ -11,7 +11,6 @@ import pytest
 import auvftc
 from auvftc import _core
 from auvftc import oracle as ref
-from conftest import ref_limits, ref_plant
 
 
 def open_loop_config(**kw):
@@ -26,7 +25,7 @@ def open_loop_config(**kw):
 def test_derivative_matches_reference_on_random_states(rng):
     veh = auvftc.Fossen6Vehicle.odin()
     vj = json.dumps(veh.to_dict())
-    plant = ref_plant(veh)
+    plant = ref.Fossen6(ref.odin())     # the oracle's own ODIN, not the core's preset
     for _ in range(300):
         eta = np.concatenate([rng.normal(0, 5, 3), rng.uniform(-1.4, 1.4, 3)])
         nu = rng.normal(0, 1.0, 6)
@@ -41,7 +40,7 @@ def test_yaw_model_derivative_matches_reference():
     veh = auvftc.YawVehicle.beaver2()
     got = _core.plant_derivative(json.dumps(veh.to_dict()), np.array([0.3]), np.array([-0.7]),
                                  np.array([12.0]), np.zeros(3))
-    want = ref_plant(veh).derivative(np.array([0.3, -0.7]), np.array([12.0]))
+    want = ref.Yaw1(ref.beaver2()).derivative(np.array([0.3, -0.7]), np.array([12.0]))
     np.testing.assert_allclose(got, want, rtol=1e-12)
 
 
@@ -57,10 +56,10 @@ def test_open_loop_10s_matches_reference_with_faults_saturation_and_current(rng)
     cfg = open_loop_config(faults=faults, current={"enabled": True}, seed=7)
     out = _core.open_loop(json.dumps(cfg), u_cmd)
     assert out["status"]["status"] == "finished"
-    th = auvftc.Thrusters.odin()
-    want = ref.simulate_open_loop(ref_plant(auvftc.Fossen6Vehicle.odin()),
+    # the oracle's own ODIN, thruster matrix and limits (the core's come through cfg)
+    want = ref.simulate_open_loop(ref.Fossen6(ref.odin()),
                                   np.array(cfg["eta0"] + [0.0] * 6), u_cmd, 0.01,
-                                  np.array(th.b), ref_limits(th), faults, out["current"])
+                                  ref.odin_B(), ref.odin_limits(), faults, out["current"])
     np.testing.assert_allclose(out["u_applied"], want["u_applied"], rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(out["K"], want["K"], rtol=1e-12, atol=1e-15)
     x_rust = np.concatenate([out["eta"], out["nu"]], axis=1)

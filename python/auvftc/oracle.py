@@ -40,6 +40,7 @@ __all__ = [
     "Yaw1",
     "beaver2",
     "beaver2_B",
+    "beaver2_limits",
     "eight",
     "ellipse",
     "fault_k",
@@ -47,6 +48,7 @@ __all__ = [
     "m2c",
     "odin",
     "odin_B",
+    "odin_limits",
     "rk4_step",
     "saturate",
     "sgn_eps",
@@ -379,7 +381,17 @@ class Fossen6:
 
 
 def odin() -> dict[str, Any]:
-    """ODIN-like sphere parameters (docs/model.md): plain Python lists/floats, SI units."""
+    """ODIN-like sphere parameters (docs/model.md): plain Python lists/floats, SI units.
+
+    The paper (§5.1) gives no ODIN parameters; it refers to Podder and Sarkar (2001), which is
+    not available to us. These are the sphere of docs/model.md, typed here on their own (not
+    read from the core): m = 125 kg, r = 0.31 m, rho = 1025 kg/m^3, W = m g (g = 9.81 m/s^2),
+    B = W + 10 N, r_g = [0, 0, 0.05] m, I_o = diag(5, 5, 5) kg m^2, M_A = diag(a, a, a, 0.5,
+    0.5, 0.5) with a = rho (4/3) pi r^3 / 2 (a sphere's potential-flow added mass),
+    D_lin = diag(20, 20, 20, 5, 5, 5), D_quad = diag(c, c, c, 10, 10, 10) with
+    c = rho C_d pi r^2 / 2, C_d = 0.5. tests/test_presets.py compares them field by field with
+    the core's preset.
+    """
     m = 125.0
     r = 0.31
     rho = 1025.0
@@ -468,13 +480,22 @@ class Yaw1:
 
 
 def beaver2() -> dict[str, float]:
-    """Beaver 2 yaw parameters (Eq. 28; docs/model.md)."""
+    """Beaver 2 yaw parameters of Eq. 28, as printed in §5.2 of the paper (Zhang et al. 2015):
+    M_psi = 22.0753 kg m^2, D_psi1 = 4.4458 N m s/rad, D_psi2 = 15.4308 N m s^2/rad^2,
+    g_psi = 0.5828 N m."""
     return {"inertia": 22.0753, "d_lin": 4.4458, "d_quad": 15.4308, "restoring": 0.5828}
 
 
 def beaver2_B() -> Array:
-    """Beaver 2 thruster matrix (1x2) [m]."""
+    """Beaver 2 thruster matrix (1x2) [m], §5.2 of the paper: B = [-0.74, 0.74]."""
     return np.array([[-0.74, 0.74]])
+
+
+def beaver2_limits() -> dict[str, Array]:
+    """Beaver 2's thruster limits: +-30 N ("a maximum thrust of approximately 30N", §5.2);
+    the rate +-60 N/s is not in the paper (docs/model.md: our assumption)."""
+    return {"u_min": np.full(2, -30.0), "u_max": np.full(2, 30.0),
+            "rate_min": np.full(2, -60.0), "rate_max": np.full(2, 60.0)}
 
 
 # --------------------------------------------------------------------------------------------
@@ -482,8 +503,17 @@ def beaver2_B() -> Array:
 # --------------------------------------------------------------------------------------------
 
 
+def odin_limits() -> dict[str, Array]:
+    """ODIN's thruster limits, §5.1 of the paper: u_max = 200, u_min = -200 N,
+    gamma_max = 100, gamma_min = -100 N/s, for each of the 8 thrusters."""
+    return {"u_min": np.full(8, -200.0), "u_max": np.full(8, 200.0),
+            "rate_min": np.full(8, -100.0), "rate_max": np.full(8, 100.0)}
+
+
 def odin_B() -> Array:
-    """ODIN thruster distribution matrix (6x8), §5.1 of the paper."""
+    """ODIN thruster distribution matrix (6x8), §5.1 of the paper (s = sin(pi/4), R = 0.381 m,
+    R_z = 0.508 m). The printed last row lists only seven entries, ``R_z -R_z R_z -R_z 0 0 0``;
+    the eighth is the zero of a vertical thruster, like the three before it."""
     s = math.sin(math.pi / 4.0)
     R = 0.381
     Rz = 0.508
