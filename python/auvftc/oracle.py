@@ -1,4 +1,6 @@
-"""Plain numpy oracle of the AUV plant and the backstepping controller (``auvftc.oracle``).
+"""Plain numpy oracle of the AUV plant and its controllers (``auvftc.oracle``): the paper's
+backstepping controller, the region-potential comparison controller and the computed-torque
+baseline.
 
 This module is deliberately simple, readable and slow. It implements the same equations as the
 Rust core (``crates/auv_core``) so the tests can compare the two, and it is the baseline of the
@@ -30,11 +32,13 @@ import numpy as np
 
 __all__ = [
     "BacksteppingController",
+    "ComputedTorqueController",
     "Fossen6",
     "J",
     "J_dot",
     "J_inv",
     "P_pieces",
+    "RegionPotentialController",
     "Rzyx",
     "Tzyx",
     "Yaw1",
@@ -56,6 +60,7 @@ __all__ = [
     "simulate_closed_loop",
     "simulate_open_loop",
     "skew",
+    "trajectory_derivatives",
     "yaw1",
     "yaw2",
 ]
@@ -1006,6 +1011,196 @@ class BacksteppingController:
         y = rk4_step(ref, np.concatenate([self.eta_R, self.eta_R_dot]), dt)
         self.eta_R = y[:n].copy()
         self.eta_R_dot = y[n:].copy()
+        return out
+
+
+# --------------------------------------------------------------------------------------------
+# Comparison controllers: region potential function (§5.1.3) and computed torque
+# --------------------------------------------------------------------------------------------
+
+
+def trajectory_derivatives(
+    trajectory: Callable[[float], Array], t: float, h: float = 1e-3
+) -> tuple[Array, Array, Array]:
+    """``(eta_d, eta_d_dot, eta_d_ddot)`` at t [s] by central differences of step h [s].
+
+    At t < h (no sample before 0) the first and second derivatives are the one-sided forward
+    differences ``(x(t+h) - x(t)) / h`` and ``(x(t+2h) - 2 x(t+h) + x(t)) / h^2``. This is the
+    region-potential controller's reading of the desired motion (the paper gives none).
+    """
+    p = np.asarray(trajectory(t), dtype=float)
+    pp = np.asarray(trajectory(t + h), dtype=float)
+    t_m = max(t - h, 0.0)
+    if t - t_m < h:
+        ppp = np.asarray(trajectory(t + 2.0 * h), dtype=float)
+        return p, (pp - p) / h, (ppp - 2.0 * pp + p) / (h * h)
+    pm = np.asarray(trajectory(t_m), dtype=float)
+    return p, (pp - pm) / (2.0 * h), (pp - 2.0 * p + pm) / (h * h)
+
+
+class RegionPotentialController:
+    """Region-potential-function controller (Li et al. 2010; Ismail et al. 2014), §5.1.3.
+
+    With the tracking error ``d_eta = eta - eta_d`` and the region ``f_i = d_eta_i^2 - eps_i^2
+    <= 0``, the potential ``P = sum_i kp_i / N max(0, f_i)^N`` has the gradient (region error)
+    ``dXi_i = dP/d d_eta_i = 2 kp_i d_eta_i max(0, f_i)^(N-1)``. Reference velocity
+    ``eta_r_dot = eta_d_dot - a dXi`` and its rate ``eta_r_ddot = eta_d_ddot - a dXi_dot`` with
+    ``dXi_dot_i = 2 kp_i [f^(N-1) + 2 (N-1) d_eta_i^2 f^(N-2)] d_eta_dot_i`` outside the region;
+    body-frame ``nu_r = J^-1 eta_r_dot``, ``nu_r_dot = J^-1 (eta_r_ddot - J_dot nu_r)``, sliding
+    vector ``s = nu - nu_r``; law ``tau = -K_v s - J^T dXi + Y theta_hat``, adaptation
+    ``theta_hat <- theta_hat - T L_d Y^T s`` (explicit Euler, after the law), thrust
+    ``u* = B+ tau`` clipped to the window of Eq. 22.
+
+    The regressor Y (6 x 13) of a vehicle with diagonal inertia: ``Y = [diag(nu_r_dot),
+    diag(nu_r), (sin th, -cos th sin phi, -cos th cos phi, 0, 0, 0)^T]`` for ``theta = [m_11..
+    m_66, d_1..d_6, W - B]``. ``theta_hat(0)`` is read off the nominal model: the diagonal of
+    M, the slope ``(n_i(1e-6 e_i) - n_i(0)) / 1e-6`` of the nominal ``C nu + D nu + g`` at rest
+    (the linear damping, plus 1e-6 d_quad), and ``W - B = -g_3(0)``.
+
+    ``settings``: ``eps`` (6) [m, rad], ``kp``, ``kv`` (6), ``ld`` (13), ``power`` N (int >= 2),
+    ``a`` (the gain of dXi in eta_r_dot). ``trajectory(t)`` gives eta_d [m, rad].
+    """
+
+    def __init__(
+        self,
+        settings: dict[str, Any],
+        nominal: Fossen6,
+        B: Array,
+        dt: float,
+        limits: dict[str, Any],
+        trajectory: Callable[[float], Array],
+    ) -> None:
+        self.nominal = nominal
+        self.B = np.asarray(B, dtype=float)
+        self.B_pinv = self.B.T @ np.linalg.inv(self.B @ self.B.T)
+        self.dt = float(dt)
+        self.limits = limits
+        self.trajectory = trajectory
+        self.eps = _vec(settings["eps"], 6, "eps")
+        self.kp = _vec(settings["kp"], 6, "kp")
+        self.kv = _vec(settings["kv"], 6, "kv")
+        self.ld = _vec(settings["ld"], 13, "ld")
+        self.power = int(settings["power"])
+        self.a = float(settings["a"])
+        z = np.zeros(6)
+        g0 = nominal.n_body(z, z)
+        theta = np.zeros(13)
+        m = nominal.mass_matrix()
+        for i in range(6):
+            e = np.zeros(6)
+            e[i] = 1e-6
+            theta[i] = m[i, i]
+            theta[6 + i] = (nominal.n_body(z, e)[i] - g0[i]) / 1e-6
+        theta[12] = -g0[2]
+        self.theta_hat = theta
+
+    def region_error(self, d_eta: Array, d_eta_dot: Array) -> tuple[Array, Array]:
+        """``(dXi, dXi_dot)``: gradient of the region potential and its rate along d_eta_dot."""
+        n = self.power
+        f = d_eta**2 - self.eps**2
+        out = f > 0.0
+        fp = np.where(out, f, 0.0)
+        xi = np.where(out, 2.0 * self.kp * d_eta * fp ** (n - 1), 0.0)
+        dxi = 2.0 * self.kp * (fp ** (n - 1) + 2.0 * (n - 1) * d_eta**2 * fp ** (n - 2))
+        return xi, np.where(out, dxi * d_eta_dot, 0.0)
+
+    def step(self, t: float, eta: Array, nu: Array, u_prev: Array) -> dict[str, Any]:
+        """One control interval at t [s]; returns tau, u_star, u, z1 (= d_eta), z2 (= s),
+        alpha (= eta_r_dot), theta_hat (before the update) and Y."""
+        eta = np.asarray(eta, dtype=float)
+        nu = np.asarray(nu, dtype=float)
+        nom = self.nominal
+        eta_d, eta_d_dot, eta_d_ddot = trajectory_derivatives(self.trajectory, t)
+        Jm, Jinv, Jd = nom.J(eta), nom.J_inv(eta), nom.J_dot(eta, nu)
+        d_eta = eta - eta_d
+        d_eta_dot = Jm @ nu - eta_d_dot
+        xi, xi_dot = self.region_error(d_eta, d_eta_dot)
+        eta_r_dot = eta_d_dot - self.a * xi
+        eta_r_ddot = eta_d_ddot - self.a * xi_dot
+        nu_r = Jinv @ eta_r_dot
+        nu_r_dot = Jinv @ (eta_r_ddot - Jd @ nu_r)
+        s = nu - nu_r
+        phi, theta = eta[3], eta[4]
+        Y = np.zeros((6, 13))
+        Y[:, :6] = np.diag(nu_r_dot)
+        Y[:, 6:12] = np.diag(nu_r)
+        Y[:3, 12] = [math.sin(theta), -math.cos(theta) * math.sin(phi),
+                     -math.cos(theta) * math.cos(phi)]
+        tau = -self.kv * s - Jm.T @ xi + Y @ self.theta_hat
+        u_star = self.B_pinv @ tau
+        lo, hi = _window(u_prev, self.dt, self.limits)
+        out = {"tau": tau, "u_star": u_star, "u": np.minimum(np.maximum(u_star, lo), hi),
+               "z1": d_eta, "z2": s, "alpha": eta_r_dot, "eta_d": eta_d,
+               "theta_hat": self.theta_hat.copy(), "Y": Y}
+        self.theta_hat = self.theta_hat - self.dt * self.ld * (Y.T @ s)
+        return out
+
+
+class ComputedTorqueController:
+    """Computed torque with PD feedback on the paper's reference model (Eq. 9).
+
+    ``e = eta - eta_R``, ``e_dot = J nu - eta_R_dot``, ``a = eta_R_ddot - K_d e_dot - K_p e``
+    with Eq. 9's ``eta_R_ddot = omega_n^2 (eta_d - eta_R) - 2 xi omega_n eta_R_dot``;
+    ``tau = M_hat J^-1 (a - J_dot nu) + C_hat(nu) nu + D_hat(nu) nu + g_hat(eta)`` (Fossen 2011,
+    the inverse dynamics in the body frame: J^-1 (eta_ddot - J_dot nu) = nu_dot), ``u* = B+
+    tau`` clipped to the window of Eq. 22; eta_R starts at rest on eta_d(0) and advances by one
+    RK4 step of Eq. 9 with eta_d held. ``settings``: ``kp`` [1/s^2], ``kd`` [1/s] (n),
+    ``omega_n`` [rad/s], ``xi``.
+    """
+
+    def __init__(
+        self,
+        settings: dict[str, Any],
+        nominal: Fossen6 | Yaw1,
+        B: Array,
+        dt: float,
+        limits: dict[str, Any],
+    ) -> None:
+        self.nominal = nominal
+        n = int(nominal.n_dof)
+        self.n = n
+        self.B = np.asarray(B, dtype=float)
+        self.B_pinv = self.B.T @ np.linalg.inv(self.B @ self.B.T)
+        self.dt = float(dt)
+        self.limits = limits
+        self.kp = _vec(settings["kp"], n, "kp")
+        self.kd = _vec(settings["kd"], n, "kd")
+        self.omega_n = float(settings["omega_n"])
+        self.xi = float(settings["xi"])
+        self.eta_R: Array | None = None
+        self.eta_R_dot = np.zeros(n)
+
+    def _ref_accel(self, eta_d: Array, pos: Array, vel: Array) -> Array:
+        w = self.omega_n
+        return w * w * (eta_d - pos) - 2.0 * self.xi * w * vel
+
+    def step(self, t: float, eta: Array, nu: Array, eta_d: Array, u_prev: Array) -> dict[str, Any]:
+        """One control interval at t [s]; returns tau, u_star, u, z1 (= e), z2 (= e_dot),
+        alpha (= eta_R_dot), eta_R (values used at this step)."""
+        n = self.n
+        eta = np.asarray(eta, dtype=float).reshape(n)
+        nu = np.asarray(nu, dtype=float).reshape(n)
+        eta_d = np.asarray(eta_d, dtype=float).reshape(n)
+        if self.eta_R is None:
+            self.eta_R = eta_d.copy()
+            self.eta_R_dot = np.zeros(n)
+        nom = self.nominal
+        Jm = nom.J(eta)
+        e = eta - self.eta_R
+        e_dot = Jm @ nu - self.eta_R_dot
+        a = self._ref_accel(eta_d, self.eta_R, self.eta_R_dot) - self.kd * e_dot - self.kp * e
+        tau = nom.mass_matrix() @ (nom.J_inv(eta) @ (a - nom.J_dot(eta, nu) @ nu)) + \
+            nom.n_body(eta, nu)
+        u_star = self.B_pinv @ tau
+        lo, hi = _window(u_prev, self.dt, self.limits)
+        out = {"tau": tau, "u_star": u_star, "u": np.minimum(np.maximum(u_star, lo), hi),
+               "z1": e, "z2": e_dot, "alpha": self.eta_R_dot.copy(), "eta_R": self.eta_R.copy()}
+
+        def ref(y: Array) -> Array:
+            return np.concatenate([y[n:], self._ref_accel(eta_d, y[:n], y[n:])])
+
+        y = rk4_step(ref, np.concatenate([self.eta_R, self.eta_R_dot]), self.dt)
+        self.eta_R, self.eta_R_dot = y[:n].copy(), y[n:].copy()
         return out
 
 
