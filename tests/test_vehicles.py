@@ -86,6 +86,73 @@ def test_rexrov_is_uuv_simulator_in_fossens_frame():
     assert all(t.u_max == 2000.0 and t.u_min == -2000.0 for t in m.thrusters)
 
 
+def test_bluerov2_heavy_every_dynamics_field_is_table_a1():
+    """Every number of the loaded BlueROV2 Heavy that enters the dynamics, typed here from
+    von Benzon et al. (2022), Table A1 and Eq. 18-19 (not read from the TOML): the full
+    matrices, so that an off-diagonal or a sign is pinned too."""
+    m = vehicles.load_vehicle("bluerov2_heavy")
+    v = m.vehicle.to_dict()
+    assert v["mass"] == 13.5
+    assert v["r_g"] == [0.0, 0.0, 0.0]          # origin at the centre of gravity
+    assert v["r_b"] == [0.0, 0.0, -0.01]        # CB 1 cm above CG (z down)
+    np.testing.assert_array_equal(v["inertia"], np.diag([0.26, 0.23, 0.37]))
+    np.testing.assert_array_equal(v["added_mass"],
+                                  np.diag([6.36, 7.12, 18.68, 0.189, 0.135, 0.222]))
+    assert v["d_lin"] == [13.7, 0.0, 33.0, 0.0, 0.8, 0.0]
+    assert v["d_quad"] == [141.0, 217.0, 190.0, 1.19, 0.47, 1.5]
+    assert v["weight"] == pytest.approx(13.5 * 9.82, rel=1e-15)          # m g, g = 9.82
+    assert v["buoyancy"] == pytest.approx(1000.0 * 9.82 * 0.0134, rel=1e-15)  # rho g V
+    th = m.thruster_set().to_dict()
+    # Eq. 18 at V = +-1: -140.3 + 389.9 - 404.1 + 176.0 + 8.9 = 30.4 N, on all 8 thrusters
+    f1 = -140.3 + 389.9 - 404.1 + 176.0 + 8.9
+    assert np.allclose(th["u_max"], [f1] * 8, rtol=1e-13) and \
+        np.allclose(th["u_min"], [-f1] * 8, rtol=1e-13)
+    # no published rate limit: the full range 2 x 30.4 N in 20 ms (our assumption)
+    assert th["rate_max"] == [3040.0] * 8 and th["rate_min"] == [-3040.0] * 8
+    assert th["dynamics"] == {"kind": "transfer_function", "num": [6136.0, 108700.0],
+                              "den": [1.0, 89.0, 9258.0, 108700.0]}
+
+
+# UUV Simulator 0.6.13, uuv_descriptions/urdf/rexrov_base.xacro and rexrov.gazebo.xacro, typed
+# in ROS's frame (x forward, y left, z up), as printed
+REXROV_INERTIA_FLU = [[525.39, 1.44, 33.41], [1.44, 794.20, 2.6], [33.41, 2.6, 691.23]]
+REXROV_ADDED_MASS_FLU = [
+    [779.79, -6.8773, -103.32, 8.5426, -165.54, -7.8033],
+    [-6.8773, 1222.0, 51.29, 409.44, -5.8488, 62.726],
+    [-103.32, 51.29, 3659.9, 6.1112, -386.42, 10.774],
+    [8.5426, 409.44, 6.1112, 534.9, -10.027, 21.019],
+    [-165.54, -5.8488, -386.42, -10.027, 842.69, -1.1162],
+    [-7.8033, 62.726, 10.775, 21.019, -1.1162, 224.32]]
+
+
+def test_rexrov_every_dynamics_field_is_uuv_simulator():
+    """Every number of the loaded RexROV that enters the dynamics against UUV Simulator 0.6.13
+    typed here in its frame and turned into Fossen's by the rotation diag(1, -1, -1) (pi about
+    x): M' = F M F with F = diag(1, -1, -1, 1, -1, -1); the printed added mass is symmetric to
+    print precision (10.774 / 10.775), so the symmetric part is used."""
+    m = vehicles.load_vehicle("rexrov")
+    v = m.vehicle.to_dict()
+    f3 = np.diag([1.0, -1.0, -1.0])
+    f6 = np.diag([1.0, -1.0, -1.0, 1.0, -1.0, -1.0])
+    ma = np.array(REXROV_ADDED_MASS_FLU)
+    assert v["mass"] == 1862.87
+    assert v["r_g"] == [0.0, 0.0, 0.0]
+    assert np.allclose(v["r_b"], f3 @ [0.0, 0.0, 0.3], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(v["inertia"], f3 @ np.array(REXROV_INERTIA_FLU) @ f3,
+                               rtol=1e-15, atol=0)
+    np.testing.assert_allclose(v["added_mass"], f6 @ (0.5 * (ma + ma.T)) @ f6, rtol=1e-14,
+                               atol=1e-12)
+    # the gazebo file prints the damping derivatives (negative): -74.82 ... and -748.22 ...
+    assert v["d_lin"] == [74.82, 69.48, 728.4, 268.8, 309.77, 105.0]
+    assert v["d_quad"] == [748.22, 992.53, 1821.01, 672.0, 774.44, 523.27]
+    assert v["weight"] == pytest.approx(1862.87 * 9.81, rel=1e-15)
+    assert v["buoyancy"] == pytest.approx(1028.0 * 9.81 * 1.83826, rel=1e-15)
+    th = m.thruster_set().to_dict()
+    assert th["u_max"] == [2000.0] * 8 and th["u_min"] == [-2000.0] * 8   # max_thrust
+    assert th["rate_max"] == [40000.0] * 8 and th["rate_min"] == [-40000.0] * 8   # ours
+    assert th["dynamics"] == {"kind": "first_order", "time_constant": 0.05}
+
+
 @pytest.mark.parametrize("name", ["bluerov2_heavy", "rexrov"])
 def test_weight_and_buoyancy_enter_heave_as_published(name):
     m = vehicles.load_vehicle(name)
