@@ -78,6 +78,24 @@ def test_closed_loop_matches_reference_over_the_whole_run():
     np.testing.assert_allclose(run.z1, want["z1"], rtol=0, atol=1e-9)
 
 
+def test_beaver2_closed_loop_matches_reference_over_the_whole_run():
+    """Beaver 2 (Eq. 28), the oracle on its own yaw model and B = [-0.74, 0.74], over the whole
+    100 s of beaver-yaw1-eq27 (thruster 1 loses effectiveness by Eq. 27 from 20 s); without the
+    compass noise, which the oracle does not model."""
+    sc = auvftc.paper_scenario("beaver-yaw1-eq27").replace(eta_noise_std=())
+    run = auvftc.simulate(sc)
+    plant = ref_paper_vehicle(sc)
+    b, limits = ref_paper_thrusters(sc)
+    want = ref.simulate_closed_loop(
+        plant, plant.scaled(sc.uncertainty), ref_settings(sc.controller),
+        ref_trajectory(sc.trajectory), np.array([sc.eta0[0], 0.0]), sc.dt, sc.t_final, limits,
+        b, [p.to_dict() for p in sc.faults], None)
+    assert len(run.t) == len(want["t"]) and run.t[-1] >= 99.0
+    assert want["K"][:, 0].max() > 0.4
+    np.testing.assert_allclose(run.eta, want["eta"], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(run.u_applied, want["u_applied"], rtol=1e-9, atol=1e-9)
+
+
 def test_ellipse_case1_reaches_region_after_10s_and_holds_it_to_100s():
     r = auvftc.simulate("ellipse-case1")
     assert r.finished
