@@ -147,6 +147,14 @@ def bench_pipelines(sc: Scenario, repeats: int) -> dict[str, float]:
     js = s.replace(t_final=max(sc.t_final, 1000.0)).to_json()
     t, res = _median_time(lambda js=js: _core.simulate(js, False), repeats)
     out["constrained+thruster_feedback+3rd-order thruster dynamics"] = int(res[0]["steps"]) / t
+    # motion estimation with its null-space probe (5 % of the limits) on
+    from .scenario import FaultEstimation
+
+    s = sc.robust().replace(allocation="constrained",
+                            fault_estimation=FaultEstimation(kind="motion", excitation=0.05))
+    js = s.replace(t_final=max(sc.t_final, 1000.0)).to_json()
+    t, res = _median_time(lambda js=js: _core.simulate(js, False), repeats)
+    out["constrained+motion+probe"] = int(res[0]["steps"]) / t
     return out
 
 
