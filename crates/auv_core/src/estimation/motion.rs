@@ -77,6 +77,17 @@ pub const REFRACTORY: f64 = 5.0;
 pub const STUCK_PREFERENCE: f64 = 0.9;
 /// No isolation before this time (s): the scale and the current settle.
 pub const WARMUP: f64 = 3.0;
+/// Fast isolation of a large step: the residual's energy must exceed this many times its
+/// running mean ([`FAST_MEMORY`])...
+pub const FAST_RATIO: f64 = 25.0;
+/// ... and point along one thruster's (normalised) column: cos² ≥ this ...
+pub const FAST_COS2: f64 = 0.9;
+/// ... with every other column at cos² ≤ this ...
+pub const FAST_OTHER_COS2: f64 = 0.5;
+/// ... for this long (s).
+pub const FAST_PERSIST: f64 = 0.05;
+/// Memory (s) of the residual's running mean energy (fault-free intervals only).
+pub const FAST_MEMORY: f64 = 10.0;
 /// Memory of the scale and current fit, in units of `window`.
 pub const FIT_MEMORY: f64 = 1000.0;
 /// Largest current the estimator believes, per earth axis (m/s).
@@ -120,6 +131,15 @@ pub struct MotionEstimator<const N: usize, const M: usize, V: Vehicle<N>> {
     quiet_until: f64,
     /// What each lost thruster still delivers (N), tracked after isolation.
     track: SVector<f64, M>,
+    /// Running mean of |r|² over fault-free intervals, and its forgetting factor.
+    rr_mean: f64,
+    lambda_rr: f64,
+    /// The thruster the fast test points at, for how long (s), and the sum and count of its
+    /// per-interval delivered thrust ēᵢūᵢ + rᵀψᵢ/ψᵢᵀψᵢ (N) meanwhile.
+    fast_on: usize,
+    fast_time: f64,
+    fast_sum: f64,
+    fast_n: usize,
     /// A fault is suspected: the scale and the bias are held.
     suspect: bool,
     suspect_time: f64,
@@ -158,6 +178,12 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             warmup: WARMUP,
             n_prev: None,
             track: SVector::zeros(),
+            rr_mean: 0.0,
+            lambda_rr: (-dt / FAST_MEMORY).exp(),
+            fast_on: usize::MAX,
+            fast_time: 0.0,
+            fast_sum: 0.0,
+            fast_n: 0,
             quiet_until: 0.0,
             suspect: false,
             suspect_time: 0.0,
@@ -234,6 +260,9 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         let r = (tau_hat - model).component_mul(&self.w);
         let l = self.lambda;
         self.s_rr = l * self.s_rr + r.dot(&r);
+        if self.fast_step(t1, &r, ubar, dt) {
+            return;
+        }
         // the hypothesis bank
         let mut best = (usize::MAX, 0.0f64, 0.0, 0.0);
         let mut second = 0.0f64;
@@ -359,5 +388,89 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             self.s_rr = 0.0;
             self.held = [0.0; M];
         }
+    }
+
+    /// The fast test for a large step (a thruster that fails or sticks far from its
+    /// command): the residual r of this interval is ≥ [`FAST_RATIO`] × its running mean energy
+    /// and points along one thruster's column (cos² ≥ [`FAST_COS2`], every other column ≤
+    /// [`FAST_OTHER_COS2`]) for [`FAST_PERSIST`] s. The hypothesis bank needs its 1 s window
+    /// to fill and the 2.5× margin; a 112 N step on one of ODIN's horizontal thrusters
+    /// turns the vehicle by 7 rad/s² meanwhile. The thruster is then latched as lost, starting
+    /// from the thrust it delivered over those intervals (stuck if over 10 % of its limit),
+    /// and tracked as a lost thruster is. Returns true when it isolated.
+    fn fast_step(
+        &mut self,
+        t1: f64,
+        r: &SVector<f64, N>,
+        ubar: &SVector<f64, M>,
+        dt: f64,
+    ) -> bool {
+        let rr = r.dot(r);
+        let armed = t1 >= self.warmup && t1 >= self.quiet_until && M >= 2 && self.rr_mean > 0.0;
+        let mut best = (usize::MAX, 0.0f64, 0.0f64);
+        let mut second = 0.0f64;
+        if armed && rr >= FAST_RATIO * self.rr_mean {
+            for i in 0..M {
+                if self.latched[i] {
+                    continue;
+                }
+                let psi = self.b.column(i).component_mul(&self.w) * self.f;
+                let pp = psi.dot(&psi);
+                if pp <= 1e-300 {
+                    continue;
+                }
+                let rp = r.dot(&psi);
+                let c2 = rp * rp / (pp * rr);
+                if c2 > best.1 {
+                    second = best.1;
+                    best = (i, c2, self.estimate.effectiveness[i] * ubar[i] + rp / pp);
+                } else if c2 > second {
+                    second = c2;
+                }
+            }
+        }
+        let hit = best.0 != usize::MAX && best.1 >= FAST_COS2 && second <= FAST_OTHER_COS2;
+        if !hit {
+            if !self.suspect && t1 >= self.warmup {
+                let lr = if self.rr_mean > 0.0 { self.lambda_rr } else { 0.0 };
+                self.rr_mean = lr * self.rr_mean + (1.0 - lr) * rr;
+            }
+            self.fast_on = usize::MAX;
+            self.fast_time = 0.0;
+            self.fast_sum = 0.0;
+            self.fast_n = 0;
+            return false;
+        }
+        if best.0 != self.fast_on {
+            self.fast_on = best.0;
+            self.fast_time = 0.0;
+            self.fast_sum = 0.0;
+            self.fast_n = 0;
+        }
+        self.fast_time += dt;
+        self.fast_sum += best.2;
+        self.fast_n += 1;
+        if self.fast_time + 1e-9 < FAST_PERSIST {
+            return false;
+        }
+        let j = best.0;
+        let v0 = self.fast_sum / self.fast_n as f64;
+        let stuck = v0.abs() > STUCK_FRACTION * self.u_ref[j];
+        self.latched[j] = true;
+        self.track[j] = if stuck { v0 } else { 0.0 };
+        self.estimate.effectiveness[j] = 0.0;
+        self.estimate.stuck[j] = stuck;
+        self.estimate.stuck_thrust[j] = self.track[j];
+        self.quiet_until = t1 + REFRACTORY;
+        self.hyp = [[0.0; 5]; M];
+        self.s_rr = 0.0;
+        self.held = [0.0; M];
+        self.suspect = false;
+        self.suspect_time = 0.0;
+        self.fast_on = usize::MAX;
+        self.fast_time = 0.0;
+        self.fast_sum = 0.0;
+        self.fast_n = 0;
+        true
     }
 }
