@@ -55,14 +55,20 @@ def longest_run(mask: np.ndarray) -> int:
     return best
 
 
+#: Estimators of the detection study: name -> fault_estimation (the probe: 10 % of the limits).
+DETECTORS = {"thruster_feedback": "thruster_feedback", "motion": "motion",
+             "motion + probe 0.1": auvftc.FaultEstimation(kind="motion", excitation=0.1)}
+
+
 def detection(n: int = 200, seed: int = 5):
     """False alarms on fault-free runs and isolation times of total failures, per estimator:
-    a false alarm is k_hat > 0.3 on some thruster for over 1 s; isolation is k_hat > 0.8."""
+    a false alarm is k_hat > 0.3 on some thruster for over 1 s; isolation is k_hat > 0.8.
+    Returns {name: (false-alarm rate, isolation times (s, inf if never), failed thrusters)}."""
     base = auvftc.paper_scenario("ellipse-case1").robust().replace(t_final=120.0)
     out = {}
-    for est in ("thruster_feedback", "motion"):
+    for name, est in DETECTORS.items():
         rng = np.random.default_rng(seed)
-        fa, iso = 0, []
+        fa, iso, who = 0, [], []
         for _ in range(n):
             unc, s_run = float(rng.uniform(0.5, 1.0)), int(rng.integers(0, 2**31))
             sc = base.replace(uncertainty=unc, seed=s_run, fault_estimation=est)
@@ -74,18 +80,23 @@ def detection(n: int = 200, seed: int = 5):
             k = int(np.searchsorted(r.t, onset))
             hit = np.where(r.k_hat[k:, th] > 0.8)[0]
             iso.append(hit[0] * sc.dt if len(hit) else np.inf)
-        out[est] = (fa / n, np.array(iso))
+            who.append(th)
+        out[name] = (fa / n, np.array(iso), np.array(who))
     return out
 
 
 def detection_table(out) -> str:
-    lines = ["| estimator | fault-free runs with a false alarm | isolation of a total failure: "
-             "median / p95 / never |", "|---|---|---|"]
-    for est, (fa, iso) in out.items():
-        fin = iso[np.isfinite(iso)]
-        lines.append(f"| {est} | {100 * fa:.1f} % | {np.median(fin):.2f} s / "
-                     f"{np.percentile(fin, 95):.2f} s / {np.count_nonzero(~np.isfinite(iso))} "
-                     f"of {len(iso)} |")
+    lines = ["| estimator | failed thrusters | fault-free runs with a false alarm | isolation of "
+             "a total failure: median / p95 / never |", "|---|---|---|---|"]
+    for est, (fa, iso, who) in out.items():
+        for label, grp in (("all", np.ones(len(who), bool)), ("horizontal 1-4", who < 4),
+                           ("vertical 5-8", who >= 4)):
+            x = iso[grp]
+            fin = x[np.isfinite(x)]
+            times = (f"{np.median(fin):.2f} s / {np.percentile(fin, 95):.2f} s" if len(fin)
+                     else "– / –")
+            lines.append(f"| {est} | {label} | {100 * fa:.1f} % | {times} / "
+                         f"{np.count_nonzero(~np.isfinite(x))} of {len(x)} |")
     return "\n".join(lines)
 
 

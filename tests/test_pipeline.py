@@ -168,6 +168,29 @@ def test_motion_estimator_no_false_alarm_and_isolates_a_stuck_vertical_thruster(
     assert r.summary["z1_recovered"]
 
 
+def test_motion_isolates_a_large_stuck_step_at_once(case1):
+    """Thruster 2 sticks at +50 N while it is commanded about -62 N: a 112 N step, some
+    7 rad/s^2 in yaw on ODIN. From the motion alone it is isolated within 0.1 s (the fast
+    test), as stuck at its thrust; the heading stays within 0.6 rad (the ORACLE: 0.50 rad;
+    with the hypothesis bank alone it was isolated after 0.91 s, and the vehicle pitched past
+    89 deg 3 s after the onset), and both errors recover."""
+    onset = 50.419398700491215
+    sc = case1.robust("motion").replace(t_final=80.0, uncertainty=0.7454393872002685,
+                                        seed=1500046423)
+    sc = sc.with_fault(2, Stuck(onset=onset, value=50.0))
+    r = auvftc.simulate(sc)
+    k = int(np.searchsorted(r.t, onset))
+    assert r.status == "finished"
+    assert r.k_hat[:k].max() < 0.3
+    hit = np.flatnonzero(r.k_hat[k:, 2] > 0.8)
+    assert len(hit) and hit[0] * sc.dt <= 0.1, hit[:1]
+    assert 40.0 < r.stuck_hat[k + hit[0] + 1, 2] < 65.0
+    assert abs(r.stuck_hat[-1, 2] - 50.0) < 3.0
+    assert np.delete(r.k_hat[-1], 2).max() < 0.3
+    assert np.abs(r.e[k:, 5]).max() < 0.6
+    assert r.summary["z1_recovered"] and r.summary["e_recovered"]
+
+
 def test_ftc_sweep_counts_and_writes_its_table(tmp_path):
     from auvftc.cli import main
     from auvftc.ftc_sweep import KINDS, sweep

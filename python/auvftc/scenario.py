@@ -587,7 +587,8 @@ class FaultEstimation(_Data):
     default 0: 0.25-0.6 Hz sinusoids that move the thrusters and leave the wrench unchanged).
     None for a setting means the core's default. ``FaultEstimation()`` is the recommended
     "thruster_feedback" (it needs a measurement of each thruster's thrust, e.g. from its RPM;
-    "motion" needs none but does not yet reach its targets, see ``docs/ftc.md``).
+    "motion" needs none: 99.95 % of the ODIN single-fault sweep against 99.6 %, but a
+    divergence on RexROV where feedback has none, see ``docs/ftc.md`` and ``docs/vehicles.md``).
     """
 
     kind: str = field(default_factory=lambda: _pipeline("robust", "fault_estimation")["kind"])

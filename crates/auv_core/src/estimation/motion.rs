@@ -43,6 +43,11 @@
 //! isolated the same way on top of the first. Losses below 0.5 are left to the law's adaptive
 //! bounds (the paper's regime).
 //!
+//! Beside the bank, a fast test ([`FAST_RATIO`], [`FAST_COS2`], [`FAST_PERSIST`]) isolates a
+//! large step at once, from the direction of single intervals' residuals: a thruster that
+//! fails or sticks far from its command cannot wait for the bank's window (on ODIN a 112 N
+//! step turns the vehicle by 7 rad/s²).
+//!
 //! Sources: the residual / parity-space approach to actuator fault isolation with a bank of
 //! hypotheses (Gertler 1998, *Fault Detection and Diagnosis in Engineering Systems*; Blanke et
 //! al. 2016, *Diagnosis and Fault-Tolerant Control*, ch. 6); RLS with exponential forgetting
@@ -398,13 +403,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
     /// turns the vehicle by 7 rad/s² meanwhile. The thruster is then latched as lost, starting
     /// from the thrust it delivered over those intervals (stuck if over 10 % of its limit),
     /// and tracked as a lost thruster is. Returns true when it isolated.
-    fn fast_step(
-        &mut self,
-        t1: f64,
-        r: &SVector<f64, N>,
-        ubar: &SVector<f64, M>,
-        dt: f64,
-    ) -> bool {
+    fn fast_step(&mut self, t1: f64, r: &SVector<f64, N>, ubar: &SVector<f64, M>, dt: f64) -> bool {
         let rr = r.dot(r);
         let armed = t1 >= self.warmup && t1 >= self.quiet_until && M >= 2 && self.rr_mean > 0.0;
         let mut best = (usize::MAX, 0.0f64, 0.0f64);
@@ -432,7 +431,11 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         let hit = best.0 != usize::MAX && best.1 >= FAST_COS2 && second <= FAST_OTHER_COS2;
         if !hit {
             if !self.suspect && t1 >= self.warmup {
-                let lr = if self.rr_mean > 0.0 { self.lambda_rr } else { 0.0 };
+                let lr = if self.rr_mean > 0.0 {
+                    self.lambda_rr
+                } else {
+                    0.0
+                };
                 self.rr_mean = lr * self.rr_mean + (1.0 - lr) * rr;
             }
             self.fast_on = usize::MAX;
