@@ -219,7 +219,12 @@ PIPELINES = st.sampled_from([
     {"allocation": "constrained", "fault_estimation": "motion"}])
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+#: Examples of the physical property test; AUVFTC_PROPERTY_EXAMPLES=3000 for a long search.
+PROPERTY_EXAMPLES = int(os.environ.get("AUVFTC_PROPERTY_EXAMPLES", "120"))
+
+
+@settings(max_examples=PROPERTY_EXAMPLES, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(dt=st.sampled_from([0.005, 0.01, 0.02]), t_final=st.floats(2.0, 4.0),
        mass_scale=st.floats(0.8, 1.25), unc=st.floats(0.5, 1.0),
        offset=st.lists(st.floats(-0.5, 0.5), min_size=3, max_size=3),
