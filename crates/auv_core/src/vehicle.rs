@@ -544,6 +544,57 @@ mod tests {
         assert_relative_eq!(g[2], 10.0, epsilon = 1e-9);
     }
 
+    /// The ODIN-like preset pinned, value by value, to the table of docs/model.md §1 (the paper
+    /// prints no ODIN parameters; §5.1 cites Podder & Sarkar 2001): literals typed from that
+    /// table, with a = ½ρ(4/3)πr³ and c = ½ρ C_d πr² (ρ = 1025, r = 0.31, C_d = 0.5) evaluated
+    /// by hand to 10 digits.
+    #[test]
+    fn odin_preset_is_the_documented_table() {
+        let p = Fossen6Params::odin();
+        let (a, c) = (63.953_977_61, 77.363_682_59);
+        assert_eq!(p.mass, 125.0);
+        assert_eq!(p.r_g, [0.0, 0.0, 0.05]);
+        assert_eq!(p.r_b, [0.0, 0.0, 0.0]);
+        assert_eq!(
+            p.inertia,
+            [[5.0, 0.0, 0.0], [0.0, 5.0, 0.0], [0.0, 0.0, 5.0]]
+        );
+        assert_eq!(p.d_lin, [20.0, 20.0, 20.0, 5.0, 5.0, 5.0]);
+        for (i, x) in [c, c, c, 10.0, 10.0, 10.0].iter().enumerate() {
+            assert_relative_eq!(p.d_quad[i], *x, max_relative = 1e-9);
+        }
+        let ma_diag = [a, a, a, 0.5, 0.5, 0.5];
+        for i in 0..6 {
+            for j in 0..6 {
+                let x = if i == j { ma_diag[i] } else { 0.0 };
+                assert_relative_eq!(p.added_mass[i][j], x, max_relative = 1e-9);
+            }
+        }
+        assert_eq!(p.weight, 1226.25);
+        assert_eq!(p.buoyancy, 1236.25);
+        // the resulting M of the same section: M_11 ≈ 188.95, M_44 = 5.5, m z_g = 6.25
+        let v = Fossen6::new(p).unwrap();
+        assert_relative_eq!(v.mass()[(0, 0)], 188.953_977_61, max_relative = 1e-9);
+        assert_relative_eq!(v.mass()[(4, 4)], 5.5, max_relative = 1e-12);
+        assert_relative_eq!(v.mass()[(0, 4)], 6.25, max_relative = 1e-12);
+        assert_relative_eq!(v.mass()[(1, 3)], -6.25, max_relative = 1e-12);
+    }
+
+    /// Beaver 2's yaw model pinned to the paper's §5.2 (Eq. 28): M_ψ = 22.0753,
+    /// D_ψ1 = 4.4458, D_ψ2 = 15.4308, g_ψ = 0.5828.
+    #[test]
+    fn beaver2_preset_is_the_printed_values() {
+        assert_eq!(
+            Yaw1Params::beaver2(),
+            Yaw1Params {
+                inertia: 22.0753,
+                d_lin: 4.4458,
+                d_quad: 15.4308,
+                restoring: 0.5828,
+            }
+        );
+    }
+
     #[test]
     fn restoring_moments_right_the_vehicle() {
         let v = Fossen6::odin();

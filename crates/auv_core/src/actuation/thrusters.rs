@@ -211,6 +211,26 @@ mod tests {
         assert!((p - SMatrix::<f64, 8, 8>::identity()).norm() > 0.5);
     }
 
+    /// The thruster matrix printed in the paper's §5.1, typed as a literal: s = sin(π/4) =
+    /// 0.7071067812, R s = 0.381 · s = 0.2694076836, R_z = 0.508 (the printed 6th row has seven
+    /// entries; the eighth, a vertical thruster's yaw arm, is 0 as in rows 1–2).
+    #[test]
+    fn odin_b_is_the_printed_matrix() {
+        let (s, rs, rz) = (0.707_106_781_2, 0.269_407_683_6, 0.508);
+        #[rustfmt::skip]
+        let printed = SMatrix::<f64, 6, 8>::from_row_slice(&[
+            s,   -s,  -s,  s,   0.0,  0.0,  0.0,  0.0,
+            s,   s,   -s,  -s,  0.0,  0.0,  0.0,  0.0,
+            0.0, 0.0, 0.0, 0.0, -1.0, -1.0, -1.0, -1.0,
+            0.0, 0.0, 0.0, 0.0, rs,   rs,   -rs,  -rs,
+            0.0, 0.0, 0.0, 0.0, rs,   -rs,  -rs,  rs,
+            rz,  -rz, rz,  -rz, 0.0,  0.0,  0.0,  0.0,
+        ]);
+        assert_relative_eq!(odin_b(), printed, epsilon = 1e-10);
+        // §5.2: Beaver 2's B = [−0.74, 0.74]
+        assert_eq!(beaver2_b(), SMatrix::<f64, 1, 2>::new(-0.74, 0.74));
+    }
+
     #[test]
     fn rank_deficient_b_is_rejected() {
         let mut b = odin_b();
