@@ -513,3 +513,293 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuation::thrusters::{beaver2_b, odin_b, ThrusterLimits};
+    use crate::allocation::AllocationConfig;
+    use crate::vehicle::{Fossen6, Yaw1};
+
+    /// P_n(z) of Eq. 3, typed again: e^{k(|z|−ε)} (|z|−ε)ⁿ / n! outside the region, 0 inside.
+    fn p(n: i32, z: f64, eps: f64, k: f64) -> f64 {
+        let d = z.abs() - eps;
+        if d < 0.0 {
+            0.0
+        } else {
+            (k * d).exp() * d.powi(n) / [1.0, 1.0, 2.0, 6.0][n as usize]
+        }
+    }
+
+    /// sgn_ε(z) of Eq. 13, typed again.
+    fn sgn(z: f64, eps: f64) -> f64 {
+        if z.abs() >= eps {
+            z.signum()
+        } else {
+            let pi2 = std::f64::consts::FRAC_PI_2;
+            (pi2 * (pi2 * (z - eps) / eps).cos()).sin()
+        }
+    }
+
+    /// A fixed controller state: measured η, ν, the reference (η_R, η̇_R), η_d, ρ̂, u(t−T).
+    struct Fixed<const N: usize, const M: usize> {
+        eta: SVector<f64, N>,
+        nu: SVector<f64, N>,
+        eta_r: SVector<f64, N>,
+        eta_r_dot: SVector<f64, N>,
+        eta_d: SVector<f64, N>,
+        rho: [SVector<f64, N>; 4],
+        u_prev: SVector<f64, M>,
+    }
+
+    /// What the law must give at a fixed state.
+    struct Expected<const N: usize, const M: usize> {
+        u: SVector<f64, M>,
+        tau: SVector<f64, N>,
+        bracket: SVector<f64, N>,
+        z1: SVector<f64, N>,
+        z2: SVector<f64, N>,
+        alpha_dot: SVector<f64, N>,
+        rho_next: [SVector<f64, N>; 4],
+    }
+
+    /// Eq. 9, 10, 13, 15, 19a–c (u2 and Eq. 20d in the default AppliedBound form) and 20a–c,
+    /// written in the earth frame as the paper prints them, from other parts than the code's
+    /// body-frame form: u0 = B⁺ Jᵀ [N_η + M̂_η α̇ − (g2 + 1) M̂_η P1(z2) sgn(z2)] with
+    /// M̂_η = J⁻ᵀ M̂ J⁻¹ and Ĉ_η η̇ + D̂_η η̇ + ĝ_η = J⁻ᵀ [n̂(η, ν) − M̂ J⁻¹ J̇ ν] (Fossen 2011,
+    /// §7.5), J⁻¹ and B⁺ = Bᵀ(BBᵀ)⁻¹ by LU inversion, J̇ and df/dz1 of Eq. 15 by central
+    /// differences.
+    fn closed_form<const N: usize, const M: usize, V: Vehicle<N>>(
+        c: &Backstepping<N, M, V>,
+        x: &Fixed<N, M>,
+    ) -> Expected<N, M> {
+        let st = &c.settings;
+        let k = st.k;
+        let v = &c.nominal;
+        let m_hat = *v.mass();
+        let b = c.thrusters.b;
+        let b_pinv = b.transpose() * (b * b.transpose()).try_inverse().unwrap();
+        let j = v.J(&x.eta).unwrap();
+        let j_inv = j.try_inverse().unwrap();
+        let eta_dot = j * x.nu;
+        let h = 1e-6;
+        let j_dot = (v.J(&(x.eta + eta_dot * h)).unwrap() - v.J(&(x.eta - eta_dot * h)).unwrap())
+            / (2.0 * h);
+        let m_eta = j_inv.transpose() * m_hat * j_inv;
+        let n_eta =
+            j_inv.transpose() * (v.forces(&x.eta, &x.nu, &x.nu) - m_hat * j_inv * j_dot * x.nu);
+        // Eq. 15 per DOF: f(z1) = −(g1 + ¼)(kP3 + P2) sgn_ε1 − (ε2 + σ) sgn_ε1
+        let f = |i: usize, z: f64| {
+            let e1 = st.eps1[i];
+            let s1 = sgn(z, e1);
+            -(st.g1 + 0.25) * (k * p(3, z, e1, k) + p(2, z, e1, k)) * s1
+                - (st.eps2[i] + st.sigma[i]) * s1
+        };
+        let z1 = x.eta - x.eta_r;
+        let z1_dot = eta_dot - x.eta_r_dot;
+        let alpha = SVector::<f64, N>::from_fn(|i, _| f(i, z1[i])) + x.eta_r_dot;
+        let z2 = eta_dot - alpha;
+        let hz = 1e-7;
+        let fp =
+            SVector::<f64, N>::from_fn(|i, _| (f(i, z1[i] + hz) - f(i, z1[i] - hz)) / (2.0 * hz));
+        let wn = st.omega_n;
+        let eta_r_ddot = (x.eta_d - x.eta_r) * (wn * wn) - x.eta_r_dot * (2.0 * st.xi * wn);
+        let alpha_dot = fp.component_mul(&z1_dot) + eta_r_ddot;
+        let s2 = SVector::<f64, N>::from_fn(|i, _| sgn(z2[i], st.eps2[i]));
+        let p1 = SVector::<f64, N>::from_fn(|i, _| p(1, z2[i], st.eps2[i], k));
+        let p2 = SVector::<f64, N>::from_fn(|i, _| p(2, z2[i], st.eps2[i], k));
+        let bracket = n_eta + m_eta * (alpha_dot - (st.g2 + 1.0) * p1.component_mul(&s2));
+        let u0 = b_pinv * j.transpose() * bracket;
+        let nd = eta_dot.norm();
+        let r = &x.rho;
+        let bound = (r[0] + r[1] * nd + r[2] * (nd * nd)).component_mul(&s2);
+        let w1 = j.transpose() * m_eta * bound;
+        // u2, AppliedBound: φ_b,i = Σ_j |B_ij| |u_j(t−T)|, φ_η = |J⁻ᵀ| φ_b,
+        // ψ = sign(z2) tanh(max(0, |z2| − ε2)/σ)
+        let phi_b = SVector::<f64, N>::from_fn(|i, _| {
+            (0..M).map(|jj| b[(i, jj)].abs() * x.u_prev[jj].abs()).sum()
+        });
+        let phi_eta = j_inv.transpose().abs() * phi_b;
+        let psi = SVector::<f64, N>::from_fn(|i, _| {
+            z2[i].signum() * ((z2[i].abs() - st.eps2[i]).max(0.0) / st.sigma[i]).tanh()
+        });
+        let w2 = j.transpose() * r[3].component_mul(&phi_eta).component_mul(&psi);
+        let u = u0 - b_pinv * w1 - b_pinv * w2;
+        let tau = j.transpose() * bracket - w1 - w2;
+        // Eq. 20a–c (explicit Euler over T) and Eq. 20d (AppliedBound)
+        let gk = p2 * k + p1;
+        let (t, gm) = (c.dt, &st.gamma);
+        let mut rho_next = x.rho;
+        for i in 0..N {
+            rho_next[0][i] += gm[0][i] * gk[i] * t;
+            rho_next[1][i] += gm[1][i] * gk[i] * t * nd;
+            rho_next[2][i] += gm[2][i] * gk[i] * t * nd * nd;
+            let m_eta_inv_ii = (j * m_hat.try_inverse().unwrap() * j.transpose())[(i, i)];
+            let drive = ((z2[i].abs() - st.eps2[i] - 0.5 * st.sigma[i]).max(0.0) / st.sigma[i])
+                .tanh()
+                * phi_eta[i]
+                * m_eta_inv_ii;
+            rho_next[3][i] =
+                (r[3][i] + t * (gm[3][i] * drive - st.rho3_leak * r[3][i])).clamp(0.0, st.rho3_max);
+        }
+        Expected {
+            u,
+            tau,
+            bracket,
+            z1,
+            z2,
+            alpha_dot,
+            rho_next,
+        }
+    }
+
+    /// Run one step of the controller from the fixed state; returns its output.
+    fn one_step<const N: usize, const M: usize, V: Vehicle<N>>(
+        c: &mut Backstepping<N, M, V>,
+        x: &Fixed<N, M>,
+    ) -> ControlOutput<N, M> {
+        c.reset(&x.eta_d);
+        c.reference.restart(x.eta_r, x.eta_r_dot);
+        c.rho_hat = x.rho;
+        let mut alloc = Allocation::new(AllocationConfig::Paper, c.thrusters.clone()).unwrap();
+        let mut out = ControlOutput::default();
+        let desired = Desired {
+            eta: x.eta_d,
+            ..Default::default()
+        };
+        c.step(
+            0.0, &x.eta, &x.nu, &desired, &x.u_prev, &mut alloc, &mut out,
+        )
+        .unwrap();
+        out
+    }
+
+    fn assert_close<const R: usize>(
+        what: &str,
+        a: &SVector<f64, R>,
+        b: &SVector<f64, R>,
+        tol: f64,
+    ) {
+        let err = (a - b).norm();
+        assert!(
+            err <= tol * (1.0 + b.norm()),
+            "{what}: got {a:?}, expected {b:?} (error {err:e})"
+        );
+    }
+
+    fn odin_fixed() -> Fixed<6, 8> {
+        Fixed {
+            eta: SVector::from([0.5, 0.1, 0.25, 0.2, -0.15, 0.4]),
+            nu: SVector::from([0.3, -0.2, 0.1, 0.05, -0.08, 0.1]),
+            eta_r: SVector::from([0.1, 0.2, -0.1, 0.0, 0.02, 0.1]),
+            eta_r_dot: SVector::from([0.05, -0.02, 0.01, 0.0, 0.01, -0.02]),
+            eta_d: SVector::from([0.3, 0.1, 0.0, 0.05, 0.0, 0.2]),
+            rho: [
+                SVector::from([0.1, 0.2, 0.3, 0.01, 0.02, 0.03]),
+                SVector::from([0.05, 0.04, 0.03, 0.02, 0.01, 0.005]),
+                SVector::from([0.02, 0.01, 0.03, 0.004, 0.002, 0.001]),
+                SVector::from([0.3, 0.2, 0.1, 0.25, 0.15, 0.05]),
+            ],
+            u_prev: SVector::from([10.0, -5.0, 3.0, 8.0, -2.0, 4.0, -6.0, 1.0]),
+        }
+    }
+
+    fn odin_controller(amp: f64, rate: f64) -> Backstepping<6, 8, Fossen6> {
+        let arr = ThrusterArray::new(odin_b(), ThrusterLimits::symmetric(amp, rate).unwrap());
+        let nominal = Fossen6::odin().scaled(0.7).unwrap();
+        Backstepping::new(BacksteppingSettings::odin(), nominal, arr.unwrap(), 0.05).unwrap()
+    }
+
+    /// ODIN at a fixed state with z1 and z2 outside their regions in most DOF (inside in some),
+    /// limits wide enough that Eq. 22 does not clip: the controller's u, τ, z1, z2, α̇, φ and
+    /// the adapted ρ̂ equal the closed form of Eq. 9–20 (catches e.g. (g2 + 1) → g2 in Eq. 19a).
+    #[test]
+    fn odin_law_matches_the_earth_frame_closed_form() {
+        let mut c = odin_controller(1e6, 1e9);
+        let x = odin_fixed();
+        let e = closed_form(&c, &x);
+        // the state exercises both branches of Eq. 3 and Eq. 13
+        let inside1 = (0..6)
+            .filter(|&i| e.z1[i].abs() < c.settings.eps1[i])
+            .count();
+        let inside2 = (0..6)
+            .filter(|&i| e.z2[i].abs() < c.settings.eps2[i])
+            .count();
+        assert!(
+            (1..6).contains(&inside1) && (1..6).contains(&inside2),
+            "{inside1} {inside2}"
+        );
+        let out = one_step(&mut c, &x);
+        assert_close("z1", &out.z1, &e.z1, 1e-12);
+        assert_close("z2", &out.z2, &e.z2, 1e-12);
+        assert_close("alpha_dot", &out.alpha_dot, &e.alpha_dot, 1e-6);
+        assert_close("u*", &out.u_star, &e.u, 1e-6);
+        assert_close("u", &out.u, &e.u, 1e-6);
+        assert_close("tau", &out.tau, &e.tau, 1e-6);
+        assert!((out.phi - e.bracket.norm()).abs() < 1e-6 * e.bracket.norm());
+        for (i, (got, exp)) in c.rho_hat.iter().zip(&e.rho_next).enumerate() {
+            assert_close(&format!("rho_hat[{i}]"), got, exp, 1e-9);
+        }
+        assert!(e.rho_next[3] != x.rho[3], "Eq. 20d drove ρ̂3");
+        assert!(
+            out.rho_hat == x.rho,
+            "the output reports the ρ̂ used this step"
+        );
+    }
+
+    /// With tight limits, Eq. 22 clips u* to the window and Eq. 24 shifts η_d by
+    /// J M̂⁻¹ B (clip(u*) − u*) / ω_n²; the law evaluated at the shifted α̇ gives
+    /// u = u* + B⁺ B (clip(u*) − u*).
+    #[test]
+    fn odin_adjustment_of_eq24_matches_the_closed_form() {
+        let mut c = odin_controller(12.0, 40.0);
+        let x = odin_fixed();
+        let e = closed_form(&c, &x);
+        let (lo, hi) = c.thrusters.limits.window(&x.u_prev, c.dt);
+        let clip = e.u.zip_zip_map(&lo, &hi, |u, l, h| u.max(l).min(h));
+        assert!((clip - e.u).norm() > 1.0, "the window clips");
+        let out = one_step(&mut c, &x);
+        let b = c.thrusters.b;
+        let b_pinv = b.transpose() * (b * b.transpose()).try_inverse().unwrap();
+        let shift = c.nominal.J(&x.eta).unwrap()
+            * (c.nominal.mass().try_inverse().unwrap() * (b * (clip - e.u)));
+        let wn2 = c.settings.omega_n * c.settings.omega_n;
+        assert_close("u*", &out.u_star, &e.u, 1e-6);
+        assert_close("u", &out.u, &(e.u + b_pinv * b * (clip - e.u)), 1e-6);
+        assert_close("eta_d'", &out.eta_d_adj, &(x.eta_d + shift / wn2), 1e-9);
+        assert_close("alpha_dot", &out.alpha_dot, &(e.alpha_dot + shift), 1e-6);
+        assert_close("unattainable", &out.unattainable, &(b * (e.u - clip)), 1e-6);
+        assert!(out.degraded);
+    }
+
+    /// Beaver 2 (1 DOF, J = 1, B = [−0.74, 0.74]) at a fixed state outside both regions.
+    #[test]
+    fn beaver2_law_matches_the_closed_form() {
+        let arr = ThrusterArray::new(beaver2_b(), ThrusterLimits::symmetric(1e6, 1e9).unwrap());
+        let nominal = Yaw1::beaver2().scaled(0.7).unwrap();
+        let mut c =
+            Backstepping::new(BacksteppingSettings::beaver2(), nominal, arr.unwrap(), 0.1).unwrap();
+        let x = Fixed::<1, 2> {
+            eta: SVector::from([0.5]),
+            nu: SVector::from([0.2]),
+            eta_r: SVector::from([0.25]),
+            eta_r_dot: SVector::from([0.05]),
+            eta_d: SVector::from([0.6]),
+            rho: [
+                SVector::from([0.1]),
+                SVector::from([0.2]),
+                SVector::from([0.3]),
+                SVector::from([0.4]),
+            ],
+            u_prev: SVector::from([3.0, -2.0]),
+        };
+        let e = closed_form(&c, &x);
+        assert!(e.z1[0].abs() > 0.1 && e.z2[0].abs() > 0.3);
+        let out = one_step(&mut c, &x);
+        assert_close("u", &out.u, &e.u, 1e-6);
+        assert_close("tau", &out.tau, &e.tau, 1e-6);
+        for (got, exp) in c.rho_hat.iter().zip(&e.rho_next) {
+            assert_close("rho_hat", got, exp, 1e-9);
+        }
+    }
+}
