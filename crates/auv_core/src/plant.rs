@@ -269,6 +269,26 @@ mod tests {
         }
     }
 
+    /// `step` over dt in n substeps is n RK4 steps of dt/n, and the held τ and current enter.
+    #[test]
+    fn substeps_split_the_interval() {
+        let v = Fossen6::odin();
+        let x0 = tumbling_start();
+        let tau = Vector6::new(5.0, -3.0, 2.0, 0.5, -0.4, 0.3);
+        let vc = Vector3::new(0.2, -0.1, 0.05);
+        let once = step(&v, &x0, &tau, &vc, 0.2, 4).unwrap();
+        let mut x = x0;
+        for _ in 0..4 {
+            x = rk4(|y| derivative(&v, y, &tau, &vc), &x, 0.05).unwrap();
+        }
+        assert_eq!(once, x);
+        // four substeps differ from one RK4 step over the whole interval
+        let coarse = step(&v, &x0, &tau, &vc, 0.2, 1).unwrap();
+        assert!((coarse.nu - once.nu).norm() > 1e-9);
+        let without = step(&v, &x0, &Vector6::zeros(), &Vector3::zeros(), 0.2, 4).unwrap();
+        assert!((without.nu - once.nu).norm() > 1e-3);
+    }
+
     #[test]
     fn neutrally_buoyant_vehicle_at_rest_stays_at_rest() {
         let mut p = Fossen6Params::odin();

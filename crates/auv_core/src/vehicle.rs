@@ -595,6 +595,57 @@ mod tests {
         );
     }
 
+    /// R_zyx = R_z(ψ) R_y(θ) R_x(φ), composed from the elementary rotations (Fossen 2011, §2.2).
+    fn rotation_by_hand(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
+        let (s, c) = (f64::sin, f64::cos);
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, c(phi), -s(phi), 0.0, s(phi), c(phi));
+        let ry = Matrix3::new(
+            c(theta),
+            0.0,
+            s(theta),
+            0.0,
+            1.0,
+            0.0,
+            -s(theta),
+            0.0,
+            c(theta),
+        );
+        let rz = Matrix3::new(c(psi), -s(psi), 0.0, s(psi), c(psi), 0.0, 0.0, 0.0, 1.0);
+        rz * ry * rx
+    }
+
+    /// A vehicle that drifts with a uniform current without rotating (ν₁ = ν_c = Rᵀ v_c,
+    /// ν₂ = 0) feels no drag, no added-mass force and no Coriolis force (C_RB(ν)ν = 0 for
+    /// ν₂ = 0): M ν̇ = τ − g(η). Both the trait's ν̇ and Fossen6's own state derivative.
+    #[test]
+    fn vehicle_drifting_with_the_current_feels_only_thrust_and_restoring_forces() {
+        let v = Fossen6::odin();
+        let vc = Vector3::new(0.4, -0.3, 0.1);
+        let tau = Vector6::new(3.0, -2.0, 1.0, 0.3, -0.2, 0.1);
+        for (phi, theta, psi) in [(0.3, -0.2, 1.1), (-0.5, 0.4, -2.0)] {
+            let eta = Vector6::new(1.0, 2.0, -3.0, phi, theta, psi);
+            let vb = rotation_by_hand(phi, theta, psi).transpose() * vc;
+            let nu = Vector6::new(vb[0], vb[1], vb[2], 0.0, 0.0, 0.0);
+            let nu_c = v.current_body(&eta, &vc);
+            assert_relative_eq!(nu_c, nu, epsilon = 1e-12);
+            let expected = v.mass_inv() * (tau - v.gvect(&eta));
+            assert_relative_eq!(v.nu_dot(&eta, &nu, &tau, &nu_c), expected, epsilon = 1e-10);
+            let (eta_dot, nu_dot) = v.state_derivative(&eta, &nu, &tau, &vc).unwrap();
+            assert_relative_eq!(nu_dot, expected, epsilon = 1e-10);
+            // η̇ = J ν: the body drifts with the earth-frame current
+            assert_relative_eq!(
+                eta_dot,
+                Vector6::new(vc[0], vc[1], vc[2], 0.0, 0.0, 0.0),
+                epsilon = 1e-12
+            );
+            // still water: the same motion is braked by drag
+            let (_, still) = v
+                .state_derivative(&eta, &nu, &tau, &Vector3::zeros())
+                .unwrap();
+            assert!((still - expected).norm() > 1e-3);
+        }
+    }
+
     #[test]
     fn restoring_moments_right_the_vehicle() {
         let v = Fossen6::odin();
