@@ -145,3 +145,110 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V>
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuation::thrusters::{odin_b, ThrusterLimits};
+    use crate::allocation::AllocationConfig;
+    use crate::vehicle::Fossen6;
+
+    #[test]
+    fn critically_damped_gains_and_validation() {
+        let s = ComputedTorqueSettings::critically_damped(6, 1.5);
+        assert_eq!(s.kp, vec![2.25; 6]);
+        assert_eq!(s.kd, vec![3.0; 6]);
+        assert_eq!((s.omega_n, s.xi), (3.0, 0.7));
+        assert!(s.validate(6).is_ok());
+        let mut bad = s.clone();
+        bad.kd[2] = -1.0;
+        assert!(bad
+            .validate(6)
+            .unwrap_err()
+            .to_string()
+            .contains("controller.kd[2]"));
+        let mut bad = s.clone();
+        bad.kp[4] = -1.0;
+        assert!(bad
+            .validate(6)
+            .unwrap_err()
+            .to_string()
+            .contains("controller.kp[4]"));
+        let mut bad = s;
+        bad.xi = 0.0;
+        assert!(bad
+            .validate(6)
+            .unwrap_err()
+            .to_string()
+            .contains("controller.xi"));
+    }
+
+    /// Computed torque linearises the nominal plant exactly: τ applied to the nominal model
+    /// gives η̈ = J̇ν + Jν̇ = η̈_R − K_d ė − K_p e (η̈_R of Eq. 9; J̇ by central differences,
+    /// ν̇ from the model's own ν̇). Also the reported fields and u = B⁺τ (no clipping).
+    #[test]
+    fn tau_linearises_the_nominal_plant() {
+        let arr = ThrusterArray::new(odin_b(), ThrusterLimits::symmetric(1e6, 1e9).unwrap());
+        let nominal = Fossen6::odin().scaled(0.7).unwrap();
+        let st = ComputedTorqueSettings {
+            kp: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+            kd: vec![0.5, 1.5, 2.5, 3.5, 4.5, 5.5],
+            omega_n: 3.0,
+            xi: 0.7,
+        };
+        let (kp, kd) = (
+            SVector::from([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]),
+            SVector::from([0.5, 1.5, 2.5, 3.5, 4.5, 5.5]),
+        );
+        let mut c = ComputedTorque::new(st, nominal.clone(), arr.unwrap(), 0.05).unwrap();
+        let mut alloc = Allocation::new(AllocationConfig::Paper, c.thrusters.clone()).unwrap();
+        let mut out = ControlOutput::default();
+        let eta_d = SVector::<f64, 6>::from([0.3, 0.1, 0.0, 0.05, 0.0, 0.2]);
+        let desired = Desired {
+            eta: eta_d,
+            ..Default::default()
+        };
+        let eta = SVector::<f64, 6>::from([0.5, 0.1, 0.25, 0.2, -0.15, 0.4]);
+        let nu = SVector::<f64, 6>::from([0.3, -0.2, 0.1, 0.05, -0.08, 0.1]);
+        let u0 = SVector::<f64, 8>::zeros();
+        // the first step starts the reference at η_d, at rest
+        c.step(0.0, &eta, &nu, &desired, &u0, &mut alloc, &mut out)
+            .unwrap();
+        assert_eq!(out.eta_r, eta_d);
+        assert_eq!(out.z1, eta - eta_d);
+        let (eta_r, eta_r_dot) = (
+            SVector::from([0.1, 0.2, -0.1, 0.0, 0.02, 0.1]),
+            SVector::from([0.05, -0.02, 0.01, 0.0, 0.01, -0.02]),
+        );
+        c.reference.restart(eta_r, eta_r_dot);
+        c.step(0.05, &eta, &nu, &desired, &u0, &mut alloc, &mut out)
+            .unwrap();
+        let j = nominal.J(&eta).unwrap();
+        let eta_dot = j * nu;
+        let h = 1e-6;
+        let j_dot = (nominal.J(&(eta + eta_dot * h)).unwrap()
+            - nominal.J(&(eta - eta_dot * h)).unwrap())
+            / (2.0 * h);
+        let nu_dot = nominal.nu_dot(&eta, &nu, &out.tau, &SVector::zeros());
+        let eta_ddot = j_dot * nu + j * nu_dot;
+        let e = eta - eta_r;
+        let e_dot = eta_dot - eta_r_dot;
+        let eta_r_ddot = (eta_d - eta_r) * 9.0 - eta_r_dot * (2.0 * 0.7 * 3.0);
+        let expected = eta_r_ddot - kd.component_mul(&e_dot) - kp.component_mul(&e);
+        assert!(
+            (eta_ddot - expected).norm() < 1e-7 * (1.0 + expected.norm()),
+            "{eta_ddot:?} vs {expected:?}"
+        );
+        assert!((out.z1 - e).norm() < 1e-15 && (out.z2 - e_dot).norm() < 1e-15);
+        assert_eq!(
+            (out.alpha, out.eta_r, out.eta_d_adj),
+            (eta_r_dot, eta_r, eta_d)
+        );
+        assert!((out.phi - out.tau.norm()).abs() < 1e-12);
+        let b = c.thrusters.b;
+        let b_pinv = b.transpose() * (b * b.transpose()).try_inverse().unwrap();
+        assert!((out.u - b_pinv * out.tau).norm() < 1e-9 * out.tau.norm());
+        // the reference advanced by one interval towards η_d
+        assert!((c.reference.eta_r - eta_r).norm() > 1e-4);
+    }
+}
