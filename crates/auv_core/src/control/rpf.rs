@@ -241,3 +241,191 @@ impl<const M: usize, V: Vehicle<6>> Controller<6, M, V> for Rpf<M, V> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuation::thrusters::{odin_b, ThrusterLimits};
+    use crate::allocation::AllocationConfig;
+    use crate::vehicle::Fossen6;
+
+    /// §5.1.3's gains, typed: K_p = 500 diag(5,5,5,3,3,3), K_v = diag(500,500,500,30,30,30),
+    /// L_d = 20 I₁₃; N = 2 and a = 1e-3 (ours).
+    #[test]
+    fn paper_gains_are_the_printed_values() {
+        let s = RpfSettings::paper();
+        assert_eq!(s.kp, vec![2500.0, 2500.0, 2500.0, 1500.0, 1500.0, 1500.0]);
+        assert_eq!(s.kv, vec![500.0, 500.0, 500.0, 30.0, 30.0, 30.0]);
+        assert_eq!(s.ld, vec![20.0; 13]);
+        assert_eq!(s.eps, vec![0.3, 0.3, 0.3, 0.15, 0.15, 0.15]);
+        assert_eq!((s.power, s.a), (2, 1e-3));
+        assert!(s.validate(6).is_ok());
+        assert!(s.validate(1).is_err());
+        for (field, e) in [
+            (
+                "controller.power",
+                RpfSettings {
+                    power: 1,
+                    ..s.clone()
+                },
+            ),
+            (
+                "controller.a",
+                RpfSettings {
+                    a: 0.0,
+                    ..s.clone()
+                },
+            ),
+            ("controller.ld[3]", {
+                let mut b = s.clone();
+                b.ld[3] = -1.0;
+                b
+            }),
+            ("controller.eps[1]", {
+                let mut b = s.clone();
+                b.eps[1] = 0.0;
+                b
+            }),
+            ("controller.kv[5]", {
+                let mut b = s.clone();
+                b.kv[5] = -1.0;
+                b
+            }),
+        ] {
+            let msg = e.validate(6).unwrap_err().to_string();
+            assert!(msg.contains(field), "{msg}");
+        }
+    }
+
+    /// The ellipse's derivatives by central differences against the analytic ones
+    /// (x = 6(1 − cos ωt), y = 3 sin ωt, z = −0.2 x, ω = 0.15), one-sided at t = 0.
+    #[test]
+    fn trajectory_derivatives_match_the_analytic_ellipse() {
+        let tr = Trajectory::paper_ellipse();
+        let w: f64 = 0.15;
+        for t in [0.0, 7.3] {
+            let (p, v, a) = trajectory_derivatives::<6>(&tr, t);
+            let (s, c) = (w * t).sin_cos();
+            let x = [6.0 * (1.0 - c), 3.0 * s, -1.2 * (1.0 - c)];
+            let xd = [6.0 * w * s, 3.0 * w * c, -1.2 * w * s];
+            let xdd = [6.0 * w * w * c, -3.0 * w * w * s, -1.2 * w * w * c];
+            // O(h²) centred, O(h) one-sided at t = 0 (h = 1 ms)
+            let tol = if t == 0.0 { 1e-4 } else { 1e-6 };
+            for i in 0..3 {
+                assert!((p[i] - x[i]).abs() < 1e-12);
+                assert!(
+                    (v[i] - xd[i]).abs() < tol,
+                    "t {t} v{i} {} vs {}",
+                    v[i],
+                    xd[i]
+                );
+                assert!(
+                    (a[i] - xdd[i]).abs() < 1e-4,
+                    "t {t} a{i} {} vs {}",
+                    a[i],
+                    xdd[i]
+                );
+            }
+            assert_eq!((p[3], v[4], a[5]), (0.0, 0.0, 0.0));
+        }
+    }
+
+    /// P = Σ k_p/N max(0, Δη² − ε²)^N and its gradient ΔΞ, typed again.
+    fn potential(kp: &[f64], eps: &[f64], n: i32, de: &SVector<f64, 6>) -> f64 {
+        (0..6)
+            .map(|i| kp[i] / n as f64 * (de[i] * de[i] - eps[i] * eps[i]).max(0.0).powi(n))
+            .sum()
+    }
+    fn region_error(kp: &[f64], eps: &[f64], n: i32, de: &SVector<f64, 6>) -> SVector<f64, 6> {
+        SVector::from_fn(|i, _| {
+            2.0 * kp[i] * de[i] * (de[i] * de[i] - eps[i] * eps[i]).max(0.0).powi(n - 1)
+        })
+    }
+
+    /// θ̂(0) read off the nominal ODIN (× 0.7): M̂ diagonal, D̂_lin and W − B; and one step at
+    /// a fixed state against the closed form of §5.1.3 (ΔΞ checked as ∇P by differences,
+    /// ΔΞ̇ and J̇ by central differences, J⁻¹ by LU inversion), N = 3 to exercise the power.
+    #[test]
+    fn one_step_matches_the_closed_form() {
+        let arr = ThrusterArray::new(odin_b(), ThrusterLimits::symmetric(1e6, 1e9).unwrap());
+        let nominal = Fossen6::odin().scaled(0.7).unwrap();
+        let st = RpfSettings {
+            power: 3,
+            ..RpfSettings::paper()
+        };
+        let tr = Trajectory::paper_ellipse();
+        let mut c = Rpf::new(st.clone(), nominal.clone(), arr.unwrap(), tr.clone(), 0.05).unwrap();
+        let m11 = 0.7 * (125.0 + 63.953_977_61);
+        let theta0 = [
+            m11, m11, m11, 3.85, 3.85, 3.85, 14.0, 14.0, 14.0, 3.5, 3.5, 3.5, -7.0,
+        ];
+        for (i, x) in theta0.iter().enumerate() {
+            assert!(
+                (c.theta_hat[i] - x).abs() < 1e-4 * x.abs(),
+                "theta[{i}] {}",
+                c.theta_hat[i]
+            );
+        }
+        let theta = SVector::<f64, 13>::from_fn(|i, _| 1.0 + 0.1 * i as f64) + c.theta_hat;
+        c.theta_hat = theta;
+        let t = 7.3;
+        let (eta_d, eta_d_dot, eta_d_ddot) = trajectory_derivatives::<6>(&tr, t);
+        let eta = eta_d + SVector::from([0.5, -0.1, 0.4, 0.2, -0.05, -0.3]);
+        let nu = SVector::<f64, 6>::from([0.3, -0.2, 0.1, 0.05, -0.08, 0.1]);
+        let mut alloc = Allocation::new(AllocationConfig::Paper, c.thrusters.clone()).unwrap();
+        let mut out = ControlOutput::default();
+        let u0 = SVector::<f64, 8>::zeros();
+        c.step(t, &eta, &nu, &Desired::default(), &u0, &mut alloc, &mut out)
+            .unwrap();
+
+        let (kp, eps, n) = (&st.kp, &st.eps, 3);
+        let j = nominal.J(&eta).unwrap();
+        let j_inv = j.try_inverse().unwrap();
+        let eta_dot = j * nu;
+        let h = 1e-6;
+        let j_dot = (nominal.J(&(eta + eta_dot * h)).unwrap()
+            - nominal.J(&(eta - eta_dot * h)).unwrap())
+            / (2.0 * h);
+        let de = eta - eta_d;
+        let de_dot = eta_dot - eta_d_dot;
+        let xi = region_error(kp, eps, n, &de);
+        let grad = SVector::<f64, 6>::from_fn(|i, _| {
+            let mut e = SVector::<f64, 6>::zeros();
+            e[i] = 1e-6;
+            (potential(kp, eps, n, &(de + e)) - potential(kp, eps, n, &(de - e))) / 2e-6
+        });
+        assert!((xi - grad).norm() < 1e-5 * xi.norm(), "{xi:?} vs {grad:?}");
+        assert!(xi.iter().filter(|x| **x == 0.0).count() >= 2 && xi.norm() > 1.0);
+        let xi_dot = (region_error(kp, eps, n, &(de + de_dot * h))
+            - region_error(kp, eps, n, &(de - de_dot * h)))
+            / (2.0 * h);
+        let eta_r_dot = eta_d_dot - xi * st.a;
+        let eta_r_ddot = eta_d_ddot - xi_dot * st.a;
+        let nu_r = j_inv * eta_r_dot;
+        let nu_r_dot = j_inv * (eta_r_ddot - j_dot * nu_r);
+        let s = nu - nu_r;
+        let mut y = SMatrix::<f64, 6, 13>::zeros();
+        for i in 0..6 {
+            y[(i, i)] = nu_r_dot[i];
+            y[(i, 6 + i)] = nu_r[i];
+        }
+        let (ph, th) = (eta[3], eta[4]);
+        y[(0, 12)] = th.sin();
+        y[(1, 12)] = -th.cos() * ph.sin();
+        y[(2, 12)] = -th.cos() * ph.cos();
+        let kv = SVector::<f64, 6>::from_column_slice(&st.kv);
+        let tau = -kv.component_mul(&s) - j.transpose() * xi + y * theta;
+        assert!(
+            (out.tau - tau).norm() < 1e-6 * tau.norm(),
+            "{:?} vs {tau:?}",
+            out.tau
+        );
+        assert!((out.z2 - s).norm() < 1e-9 && (out.z1 - de).norm() < 1e-12);
+        assert!((out.alpha - eta_r_dot).norm() < 1e-9);
+        assert_eq!((out.eta_r, out.eta_d_adj), (eta_d, eta_d));
+        assert!((out.phi - out.tau.norm()).abs() < 1e-9);
+        let ld = SVector::<f64, 13>::from_column_slice(&st.ld);
+        let theta_next = theta - ld.component_mul(&(y.transpose() * s)) * 0.05;
+        assert!((c.theta_hat - theta_next).norm() < 1e-7 * theta_next.norm());
+    }
+}
