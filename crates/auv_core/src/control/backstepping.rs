@@ -770,6 +770,79 @@ mod tests {
         assert_close("alpha_dot", &out.alpha_dot, &(e.alpha_dot + shift), 1e-6);
         assert_close("unattainable", &out.unattainable, &(b * (e.u - clip)), 1e-6);
         assert!(out.degraded);
+        // Eq. 9 is driven by η'_d over the interval, not by η_d
+        let mut r = ReferenceModel::new(c.settings.omega_n, c.settings.xi, x.eta_r);
+        r.restart(x.eta_r, x.eta_r_dot);
+        let mut r_unadjusted = r.clone();
+        r.step(&out.eta_d_adj, c.dt);
+        r_unadjusted.step(&x.eta_d, c.dt);
+        assert_close("eta_R(t+T)", &c.reference.eta_r, &r.eta_r, 1e-12);
+        assert_close(
+            "eta_R_dot(t+T)",
+            &c.reference.eta_r_dot,
+            &r.eta_r_dot,
+            1e-12,
+        );
+        assert!((r.eta_r_dot - r_unadjusted.eta_r_dot).norm() > 1e-6);
+    }
+
+    /// Any other allocator: the law's wrench τ goes to it; with wide limits u = B⁺τ (the
+    /// pseudo-inverse of the healthy array) and ρ̂ adapts; with tight limits the demand is
+    /// degraded, Eq. 24 shifts η_d by the undelivered wrench J M̂⁻¹(−τ_lost)/ω_n², and ρ̂ is
+    /// held (anti-windup).
+    #[test]
+    fn other_allocators_get_the_laws_wrench_and_hold_rho_when_degraded() {
+        let x = odin_fixed();
+        let mut c = odin_controller(1e6, 1e9);
+        let e = closed_form(&c, &x);
+        let mut alloc =
+            Allocation::new(AllocationConfig::PseudoInverse, c.thrusters.clone()).unwrap();
+        c.reset(&x.eta_d);
+        c.reference.restart(x.eta_r, x.eta_r_dot);
+        c.rho_hat = x.rho;
+        let mut out = ControlOutput::default();
+        let desired = Desired {
+            eta: x.eta_d,
+            ..Default::default()
+        };
+        c.step(
+            0.0, &x.eta, &x.nu, &desired, &x.u_prev, &mut alloc, &mut out,
+        )
+        .unwrap();
+        assert!(!out.degraded);
+        assert_close("tau", &out.tau, &e.tau, 1e-6);
+        assert_close("u", &out.u, &e.u, 1e-6);
+        assert_close("eta_d'", &out.eta_d_adj, &x.eta_d, 1e-12);
+        for (got, exp) in c.rho_hat.iter().zip(&e.rho_next) {
+            assert_close("rho_hat", got, exp, 1e-9);
+        }
+        let mut c = odin_controller(12.0, 40.0);
+        let mut alloc =
+            Allocation::new(AllocationConfig::PseudoInverse, c.thrusters.clone()).unwrap();
+        c.reset(&x.eta_d);
+        c.reference.restart(x.eta_r, x.eta_r_dot);
+        c.rho_hat = x.rho;
+        c.step(
+            0.0, &x.eta, &x.nu, &desired, &x.u_prev, &mut alloc, &mut out,
+        )
+        .unwrap();
+        assert!(out.degraded && out.unattainable.norm() > 1.0);
+        assert_close("tau", &out.tau, &e.tau, 1e-6);
+        let shift = c.nominal.J(&x.eta).unwrap()
+            * (c.nominal.mass().try_inverse().unwrap() * (-out.unattainable));
+        let wn2 = c.settings.omega_n * c.settings.omega_n;
+        assert_close("eta_d'", &out.eta_d_adj, &(x.eta_d + shift / wn2), 1e-9);
+        assert_close("alpha_dot", &out.alpha_dot, &(e.alpha_dot + shift), 1e-6);
+        assert!(c.rho_hat == x.rho, "no adaptation while degraded");
+        let mut r = ReferenceModel::new(c.settings.omega_n, c.settings.xi, x.eta_r);
+        r.restart(x.eta_r, x.eta_r_dot);
+        r.step(&out.eta_d_adj, c.dt);
+        assert_close(
+            "eta_R_dot(t+T)",
+            &c.reference.eta_r_dot,
+            &r.eta_r_dot,
+            1e-12,
+        );
     }
 
     /// Beaver 2 (1 DOF, J = 1, B = [−0.74, 0.74]) at a fixed state outside both regions.
