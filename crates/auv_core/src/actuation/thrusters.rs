@@ -240,6 +240,74 @@ mod tests {
         assert!(e.to_string().contains("rank 5"), "{e}");
     }
 
+    /// Eq. 22's window, the amplitude clip and the saturation, by hand, with asymmetric limits.
+    #[test]
+    fn window_clip_and_saturate_closed_forms() {
+        let v = |a: [f64; 3]| SVector::<f64, 3>::from(a);
+        let lim = ThrusterLimits::<3>::new(
+            v([-10.0, -5.0, -1.0]),
+            v([20.0, 5.0, 1.0]),
+            v([-4.0, -100.0, -2.0]),
+            v([8.0, 100.0, 2.0]),
+        )
+        .unwrap();
+        let prev = v([15.0, 0.0, 0.5]);
+        // lo = max(u_min, prev + T γ_min), hi = min(u_max, prev + T γ_max), T = 0.5
+        let (lo, hi) = lim.window(&prev, 0.5);
+        assert_eq!(lo, v([13.0, -5.0, -0.5]));
+        assert_eq!(hi, v([19.0, 5.0, 1.0]));
+        assert_eq!(
+            lim.clip_amplitude(&v([30.0, -7.0, 0.3])),
+            v([20.0, -5.0, 0.3])
+        );
+        assert_eq!(
+            lim.saturate(&v([30.0, -7.0, f64::NAN]), &prev, 0.5),
+            v([19.0, -5.0, 0.5])
+        );
+        assert_eq!(
+            lim.saturate(&v([14.0, 2.0, -3.0]), &prev, 0.5),
+            v([14.0, 2.0, -0.5])
+        );
+    }
+
+    #[test]
+    fn validation_names_the_limit_or_entry() {
+        let v = |a: [f64; 2]| SVector::<f64, 2>::from(a);
+        let msg = |r: Result<ThrusterLimits<2>>| r.unwrap_err().to_string();
+        let (lo, hi, rl, rh) = (
+            v([-1.0, -1.0]),
+            v([1.0, 1.0]),
+            v([-1.0, -1.0]),
+            v([1.0, 1.0]),
+        );
+        assert!(ThrusterLimits::new(lo, hi, rl, rh).is_ok());
+        let e = msg(ThrusterLimits::new(v([-1.0, 0.5]), hi, rl, rh));
+        assert!(e.contains("thrusters.u_min[1]/u_max[1]"), "{e}");
+        let e = msg(ThrusterLimits::new(lo, v([1.0, -0.5]), rl, rh));
+        assert!(e.contains("thrusters.u_min[1]/u_max[1]"), "{e}");
+        let e = msg(ThrusterLimits::new(v([0.0, -1.0]), v([0.0, 1.0]), rl, rh));
+        assert!(e.contains("thrusters.u_min[0]/u_max[0]"), "{e}");
+        let e = msg(ThrusterLimits::new(lo, v([f64::NAN, 1.0]), rl, rh));
+        assert!(e.contains("thrusters.u_max[0]"), "{e}");
+        let e = msg(ThrusterLimits::new(v([-1.0, f64::INFINITY]), hi, rl, rh));
+        assert!(e.contains("thrusters.u_min[1]"), "{e}");
+        let e = msg(ThrusterLimits::new(lo, hi, rl, v([1.0, 0.0])));
+        assert!(e.contains("thrusters.rate_max[1]"), "{e}");
+        let e = msg(ThrusterLimits::new(lo, hi, v([-1.0, 0.5]), rh));
+        assert!(e.contains("thrusters.rate_min[1]"), "{e}");
+        let mut b = odin_b();
+        b[(1, 2)] = f64::NAN;
+        let lim = ThrusterLimits::symmetric(200.0, 100.0).unwrap();
+        let e = ThrusterArray::new(b, lim).unwrap_err().to_string();
+        assert!(e.contains("thrusters.B[1][2]"), "{e}");
+        // symmetric limits are ±amp, ±rate
+        let s = ThrusterLimits::<2>::symmetric(3.0, 4.0).unwrap();
+        assert_eq!(
+            (s.u_min, s.u_max, s.rate_min, s.rate_max),
+            (v([-3.0; 2]), v([3.0; 2]), v([-4.0; 2]), v([4.0; 2]))
+        );
+    }
+
     #[test]
     fn limits_validation() {
         let e = ThrusterLimits::<2>::symmetric(200.0, 0.0)
