@@ -421,4 +421,206 @@ mod tests {
             }
         );
     }
+
+    #[test]
+    fn defaults_of_every_profile() {
+        let p = |j: &str| serde_json::from_str::<FaultProfile>(j).unwrap();
+        assert_eq!(p(r#"{"kind": "eq26"}"#), FaultProfile::Eq26 { onset: 20.0 });
+        assert_eq!(
+            p(r#"{"kind": "total"}"#),
+            FaultProfile::Total { onset: 0.0 }
+        );
+        assert_eq!(
+            p(r#"{"kind": "constant"}"#),
+            FaultProfile::Constant { onset: 0.0, k: 0.5 }
+        );
+        assert_eq!(
+            p(r#"{"kind": "eq27"}"#),
+            FaultProfile::Eq27 {
+                onset: 20.0,
+                r#final: 0.5,
+                tau: 10.0
+            }
+        );
+    }
+
+    /// Every invalid parameter is named with its path; valid ones pass.
+    #[test]
+    fn validation_names_each_parameter() {
+        let bad = [
+            (FaultProfile::Eq26 { onset: f64::NAN }, "f.onset"),
+            (
+                FaultProfile::Total {
+                    onset: f64::INFINITY,
+                },
+                "f.onset",
+            ),
+            (
+                FaultProfile::Eq27 {
+                    onset: f64::NAN,
+                    r#final: 0.5,
+                    tau: 1.0,
+                },
+                "f.onset",
+            ),
+            (
+                FaultProfile::Eq27 {
+                    onset: 0.0,
+                    r#final: 1.5,
+                    tau: 1.0,
+                },
+                "f.final",
+            ),
+            (
+                FaultProfile::Eq27 {
+                    onset: 0.0,
+                    r#final: -0.1,
+                    tau: 1.0,
+                },
+                "f.final",
+            ),
+            (
+                FaultProfile::Eq27 {
+                    onset: 0.0,
+                    r#final: 0.5,
+                    tau: 0.0,
+                },
+                "f.tau",
+            ),
+            (
+                FaultProfile::Constant {
+                    onset: f64::NAN,
+                    k: 0.5,
+                },
+                "f.onset",
+            ),
+            (
+                FaultProfile::Constant {
+                    onset: 0.0,
+                    k: -0.5,
+                },
+                "f.k",
+            ),
+            (
+                FaultProfile::Intermittent {
+                    onset: f64::NAN,
+                    period: 1.0,
+                    duty: 0.5,
+                    k: 1.0,
+                },
+                "f.onset",
+            ),
+            (
+                FaultProfile::Intermittent {
+                    onset: 0.0,
+                    period: 0.0,
+                    duty: 0.5,
+                    k: 1.0,
+                },
+                "f.period",
+            ),
+            (
+                FaultProfile::Intermittent {
+                    onset: 0.0,
+                    period: 1.0,
+                    duty: 1.5,
+                    k: 1.0,
+                },
+                "f.duty",
+            ),
+            (
+                FaultProfile::Intermittent {
+                    onset: 0.0,
+                    period: 1.0,
+                    duty: 0.5,
+                    k: 2.0,
+                },
+                "f.k",
+            ),
+            (
+                FaultProfile::Stuck {
+                    onset: f64::NAN,
+                    value: 1.0,
+                },
+                "f.onset",
+            ),
+            (
+                FaultProfile::Stuck {
+                    onset: 0.0,
+                    value: f64::NAN,
+                },
+                "f.value",
+            ),
+        ];
+        for (p, name) in bad {
+            let e = p.validate("f").unwrap_err().to_string();
+            assert!(e.contains(&format!("`{name}`")), "{p:?}: {e}");
+        }
+        for ok in [
+            FaultProfile::None,
+            FaultProfile::Eq26 { onset: 1.0 },
+            FaultProfile::Constant { onset: 0.0, k: 1.0 },
+            FaultProfile::Constant { onset: 0.0, k: 0.0 },
+            FaultProfile::Intermittent {
+                onset: 0.0,
+                period: 1.0,
+                duty: 1.0,
+                k: 0.0,
+            },
+        ] {
+            assert!(ok.validate("f").is_ok(), "{ok:?}");
+        }
+        let e = FaultSet::<3>::from_slice(&[FaultProfile::None, FaultProfile::None])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("faults") && e.contains("(3)"), "{e}");
+        let e = FaultSet::<2>::from_slice(&[
+            FaultProfile::None,
+            FaultProfile::Total { onset: f64::NAN },
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("faults[1].onset"), "{e}");
+    }
+
+    #[test]
+    fn fault_set_k_and_first_onset() {
+        let set = FaultSet::<3>::from_slice(&[
+            FaultProfile::None,
+            FaultProfile::Constant {
+                onset: 7.0,
+                k: 0.25,
+            },
+            FaultProfile::Stuck {
+                onset: 3.0,
+                value: 1.0,
+            },
+        ])
+        .unwrap();
+        assert_eq!(set.first_onset(), 3.0);
+        assert_eq!(FaultSet::<3>::healthy().first_onset(), f64::INFINITY);
+        assert_eq!(set.k(6.9), SVector::from([0.0, 0.0, 0.0]));
+        assert_eq!(set.k(7.0), SVector::from([0.0, 0.25, 0.0]));
+        assert_eq!(
+            FaultSet::<3>::healthy().k(100.0),
+            SVector::<f64, 3>::zeros()
+        );
+        // Eq. 27 at exactly its onset and the k clamp of an intermittent fault at the period end
+        let e = FaultProfile::Eq27 {
+            onset: 2.0,
+            r#final: 0.4,
+            tau: 1.0,
+        };
+        assert_eq!(e.k(2.0), 0.0);
+        let i = FaultProfile::Intermittent {
+            onset: 1.0,
+            period: 2.0,
+            duty: 0.5,
+            k: 0.7,
+        };
+        assert_eq!(
+            (i.k(1.0), i.k(1.999), i.k(2.0), i.k(3.0)),
+            (0.7, 0.7, 0.0, 0.7)
+        );
+    }
 }
