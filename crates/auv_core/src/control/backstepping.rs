@@ -875,4 +875,184 @@ mod tests {
             assert_close("rho_hat", got, exp, 1e-9);
         }
     }
+
+    /// The gains of §5.1 (ODIN; ε1 has five printed entries, the lost one restored as 0.3) and
+    /// §5.2 (Beaver 2), typed from the paper.
+    #[test]
+    fn paper_gains_are_the_printed_values() {
+        let o = BacksteppingSettings::odin();
+        assert_eq!(o.eps1, vec![0.3, 0.3, 0.3, 0.15, 0.15, 0.15]);
+        assert_eq!(o.eps2, vec![0.5, 0.5, 0.5, 0.25, 0.25, 0.25]);
+        assert_eq!(
+            (o.g1, o.g2, o.k, o.omega_n, o.xi),
+            (2.0, 5.0, 1.0, 3.0, 0.7)
+        );
+        assert_eq!(o.sigma, vec![0.1; 6]);
+        for g in &o.gamma {
+            assert_eq!(g, &vec![0.5, 0.5, 0.5, 0.05, 0.05, 0.05]);
+        }
+        let b = BacksteppingSettings::beaver2();
+        assert_eq!(
+            (b.eps1.clone(), b.eps2.clone(), b.sigma.clone()),
+            (vec![0.1], vec![0.3], vec![0.1])
+        );
+        assert_eq!(
+            (b.g1, b.g2, b.k, b.omega_n, b.xi),
+            (2.0, 5.0, 1.0, 3.0, 0.7)
+        );
+        assert_eq!(
+            b.gamma,
+            [vec![0.001], vec![0.001], vec![0.001], vec![0.005]]
+        );
+        for s in [&o, &b] {
+            assert!(s.adjust);
+            assert_eq!(s.fault_compensation, FaultCompensation::AppliedBound);
+            assert_eq!((s.rho3_max, s.rho3_leak), (1.0, 0.0));
+        }
+    }
+
+    /// Omitted optional fields take the documented defaults.
+    #[test]
+    fn settings_defaults_when_omitted() {
+        let j = r#"{"eps1": [0.1], "eps2": [0.3], "g1": 2, "g2": 5, "k": 1, "sigma": [0.1],
+                   "omega_n": 3, "xi": 0.7, "gamma": [[0.001], [0.001], [0.001], [0.005]]}"#;
+        let s: BacksteppingSettings = serde_json::from_str(j).unwrap();
+        assert_eq!(s, BacksteppingSettings::beaver2());
+    }
+
+    #[test]
+    fn validation_names_each_setting() {
+        let ok = BacksteppingSettings::beaver2();
+        assert!(ok.validate(1).is_ok());
+        assert!(ok
+            .validate(2)
+            .unwrap_err()
+            .to_string()
+            .contains("controller.eps1"));
+        let cases: Vec<(&str, BacksteppingSettings)> = vec![
+            (
+                "controller.eps1[0]",
+                BacksteppingSettings {
+                    eps1: vec![0.0],
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.eps2[0]",
+                BacksteppingSettings {
+                    eps2: vec![-1.0],
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.sigma[0]",
+                BacksteppingSettings {
+                    sigma: vec![-0.1],
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.g1",
+                BacksteppingSettings {
+                    g1: 0.0,
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.g2",
+                BacksteppingSettings {
+                    g2: -1.0,
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.k",
+                BacksteppingSettings {
+                    k: 0.0,
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.omega_n",
+                BacksteppingSettings {
+                    omega_n: 0.0,
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.xi",
+                BacksteppingSettings {
+                    xi: 0.0,
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.rho3_max",
+                BacksteppingSettings {
+                    rho3_max: 0.0,
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.rho3_leak",
+                BacksteppingSettings {
+                    rho3_leak: -1.0,
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.sigma",
+                BacksteppingSettings {
+                    sigma: vec![],
+                    ..ok.clone()
+                },
+            ),
+            (
+                "controller.eps2",
+                BacksteppingSettings {
+                    eps2: vec![0.1, 0.2],
+                    ..ok.clone()
+                },
+            ),
+            ("controller.gamma[2]", {
+                let mut s = ok.clone();
+                s.gamma[2] = vec![];
+                s
+            }),
+            ("controller.gamma[3][0]", {
+                let mut s = ok.clone();
+                s.gamma[3] = vec![-0.1];
+                s
+            }),
+            // exp(k(|z| − ε)) would overflow: k ε1 ≤ 50
+            (
+                "controller.k",
+                BacksteppingSettings {
+                    k: 500.001,
+                    ..ok.clone()
+                },
+            ),
+        ];
+        for (name, s) in cases {
+            let e = s.validate(1).unwrap_err().to_string();
+            assert!(e.contains(&format!("`{name}`")), "{name}: {e}");
+        }
+        // the limit itself is allowed: k ε1 = 50
+        assert!(BacksteppingSettings {
+            k: 500.0,
+            ..ok.clone()
+        }
+        .validate(1)
+        .is_ok());
+        assert!(BacksteppingSettings {
+            sigma: vec![0.0],
+            ..ok
+        }
+        .validate(1)
+        .is_ok());
+        let arr =
+            ThrusterArray::new(beaver2_b(), ThrusterLimits::symmetric(1.0, 1.0).unwrap()).unwrap();
+        let e = Backstepping::new(BacksteppingSettings::beaver2(), Yaw1::beaver2(), arr, 0.0);
+        assert!(e.unwrap_err().to_string().contains("`dt`"));
+    }
 }
