@@ -589,8 +589,18 @@ mod tests {
         let n_eta =
             j_inv.transpose() * (v.forces(&x.eta, &x.nu, &x.nu) - m_hat * j_inv * j_dot * x.nu);
         // Eq. 15 per DOF: f(z1) = −(g1 + ¼)(kP3 + P2) sgn_ε1 − (ε2 + σ) sgn_ε1
+        // the tube (guidance): the law sees z1 and z2 through the soft clamp s(z) =
+        // sign(z)(a + w tanh((|z| − a)/w)) beyond a = 2ε, w = ε (typed again)
+        let clamp = |z: f64, e: f64| {
+            if !c.tube || z.abs() <= 2.0 * e {
+                z
+            } else {
+                z.signum() * (2.0 * e + e * ((z.abs() - 2.0 * e) / e).tanh())
+            }
+        };
         let f = |i: usize, z: f64| {
             let e1 = st.eps1[i];
+            let z = clamp(z, e1);
             let s1 = sgn(z, e1);
             -(st.g1 + 0.25) * (k * p(3, z, e1, k) + p(2, z, e1, k)) * s1
                 - (st.eps2[i] + st.sigma[i]) * s1
@@ -605,9 +615,10 @@ mod tests {
         let wn = st.omega_n;
         let eta_r_ddot = (x.eta_d - x.eta_r) * (wn * wn) - x.eta_r_dot * (2.0 * st.xi * wn);
         let alpha_dot = fp.component_mul(&z1_dot) + eta_r_ddot;
-        let s2 = SVector::<f64, N>::from_fn(|i, _| sgn(z2[i], st.eps2[i]));
-        let p1 = SVector::<f64, N>::from_fn(|i, _| p(1, z2[i], st.eps2[i], k));
-        let p2 = SVector::<f64, N>::from_fn(|i, _| p(2, z2[i], st.eps2[i], k));
+        let z2l = SVector::<f64, N>::from_fn(|i, _| clamp(z2[i], st.eps2[i]));
+        let s2 = SVector::<f64, N>::from_fn(|i, _| sgn(z2l[i], st.eps2[i]));
+        let p1 = SVector::<f64, N>::from_fn(|i, _| p(1, z2l[i], st.eps2[i], k));
+        let p2 = SVector::<f64, N>::from_fn(|i, _| p(2, z2l[i], st.eps2[i], k));
         let bracket = n_eta + m_eta * (alpha_dot - (st.g2 + 1.0) * p1.component_mul(&s2));
         let u0 = b_pinv * j.transpose() * bracket;
         let nd = eta_dot.norm();
@@ -621,26 +632,44 @@ mod tests {
         });
         let phi_eta = j_inv.transpose().abs() * phi_b;
         let psi = SVector::<f64, N>::from_fn(|i, _| {
-            z2[i].signum() * ((z2[i].abs() - st.eps2[i]).max(0.0) / st.sigma[i]).tanh()
+            z2l[i].signum() * ((z2l[i].abs() - st.eps2[i]).max(0.0) / st.sigma[i]).tanh()
         });
-        let w2 = j.transpose() * r[3].component_mul(&phi_eta).component_mul(&psi);
+        let phi = bracket.norm();
+        let w2 = match st.fault_compensation {
+            FaultCompensation::AppliedBound => {
+                j.transpose() * r[3].component_mul(&phi_eta).component_mul(&psi)
+            }
+            // Eq. 19c as printed: −B⁺ Jᵀ ρ̂3 ‖[·]‖ sgn(z2)
+            FaultCompensation::Literal => j.transpose() * r[3].component_mul(&s2) * phi,
+            FaultCompensation::Off => SVector::zeros(),
+        };
         let u = u0 - b_pinv * w1 - b_pinv * w2;
         let tau = j.transpose() * bracket - w1 - w2;
         // Eq. 20a–c (explicit Euler over T) and Eq. 20d (AppliedBound)
         let gk = p2 * k + p1;
         let (t, gm) = (c.dt, &st.gamma);
         let mut rho_next = x.rho;
+        // Eq. 20d as printed: Γ3 M̂_η⁻¹ (kP2 + P1) ‖[·]‖, M̂_η⁻¹ = J M̂⁻¹ Jᵀ
+        let m_eta_inv = m_eta.try_inverse().unwrap();
+        let literal3 = r[3]
+            + SVector::<f64, N>::from_column_slice(&gm[3]).component_mul(&(m_eta_inv * gk))
+                * (t * phi);
         for i in 0..N {
             rho_next[0][i] += gm[0][i] * gk[i] * t;
             rho_next[1][i] += gm[1][i] * gk[i] * t * nd;
             rho_next[2][i] += gm[2][i] * gk[i] * t * nd * nd;
             let m_eta_inv_ii = (j * m_hat.try_inverse().unwrap() * j.transpose())[(i, i)];
-            let drive = ((z2[i].abs() - st.eps2[i] - 0.5 * st.sigma[i]).max(0.0) / st.sigma[i])
+            let drive = ((z2l[i].abs() - st.eps2[i] - 0.5 * st.sigma[i]).max(0.0) / st.sigma[i])
                 .tanh()
                 * phi_eta[i]
                 * m_eta_inv_ii;
-            rho_next[3][i] =
-                (r[3][i] + t * (gm[3][i] * drive - st.rho3_leak * r[3][i])).clamp(0.0, st.rho3_max);
+            rho_next[3][i] = match st.fault_compensation {
+                FaultCompensation::AppliedBound => (r[3][i]
+                    + t * (gm[3][i] * drive - st.rho3_leak * r[3][i]))
+                    .clamp(0.0, st.rho3_max),
+                FaultCompensation::Literal => literal3[i],
+                FaultCompensation::Off => r[3][i],
+            };
         }
         Expected {
             u,
@@ -873,6 +902,97 @@ mod tests {
         assert_close("tau", &out.tau, &e.tau, 1e-6);
         for (got, exp) in c.rho_hat.iter().zip(&e.rho_next) {
             assert_close("rho_hat", got, exp, 1e-9);
+        }
+    }
+
+    /// The same closed form with Eq. 19c/20d as printed (Literal), without fault compensation
+    /// (Off), and through the guidance tube (z1, z2 soft-clamped beyond 2ε), with a leak on ρ̂3.
+    #[test]
+    fn odin_law_variants_match_the_closed_form() {
+        let x = Fixed {
+            eta: odin_fixed().eta + SVector::from([0.4, 0.0, 0.3, 0.2, 0.0, 0.0]),
+            ..odin_fixed()
+        };
+        for (comp, tube) in [
+            (FaultCompensation::Literal, false),
+            (FaultCompensation::Off, false),
+            (FaultCompensation::AppliedBound, true),
+            (FaultCompensation::Literal, true),
+        ] {
+            let mut c = odin_controller(1e6, 1e9);
+            c.settings.fault_compensation = comp;
+            c.settings.rho3_leak = 0.3;
+            c.tube = tube;
+            let e = closed_form(&c, &x);
+            if tube {
+                let clamped = (0..6)
+                    .filter(|&i| e.z1[i].abs() > 2.0 * c.settings.eps1[i])
+                    .count();
+                let clamped2 = (0..6)
+                    .filter(|&i| e.z2[i].abs() > 2.0 * c.settings.eps2[i])
+                    .count();
+                assert!(clamped >= 1 && clamped2 >= 1, "{clamped} {clamped2}");
+            }
+            let out = one_step(&mut c, &x);
+            let what = format!("{comp:?} tube {tube}");
+            assert_close(&format!("{what}: z2"), &out.z2, &e.z2, 1e-12);
+            assert_close(
+                &format!("{what}: alpha_dot"),
+                &out.alpha_dot,
+                &e.alpha_dot,
+                1e-6,
+            );
+            assert_close(&format!("{what}: u"), &out.u, &e.u, 1e-6);
+            assert_close(&format!("{what}: tau"), &out.tau, &e.tau, 1e-6);
+            for (got, exp) in c.rho_hat.iter().zip(&e.rho_next) {
+                assert_close(&format!("{what}: rho_hat"), got, exp, 1e-9);
+            }
+        }
+    }
+
+    /// A fresh controller starts η_R at η_d, at rest (ReferenceStart::Desired), or at the
+    /// measured η with η̇_R = Jν (Measured), on its first step only.
+    #[test]
+    fn reference_starts_where_the_guidance_says() {
+        let x = odin_fixed();
+        let desired = Desired {
+            eta: x.eta_d,
+            ..Default::default()
+        };
+        for start in [ReferenceStart::Desired, ReferenceStart::Measured] {
+            let mut c = odin_controller(1e6, 1e9);
+            c.start = start;
+            let mut alloc = Allocation::new(AllocationConfig::Paper, c.thrusters.clone()).unwrap();
+            let mut out = ControlOutput::default();
+            c.step(
+                0.0, &x.eta, &x.nu, &desired, &x.u_prev, &mut alloc, &mut out,
+            )
+            .unwrap();
+            let (r0, rd0) = match start {
+                ReferenceStart::Desired => (x.eta_d, SVector::zeros()),
+                ReferenceStart::Measured => (x.eta, c.nominal.J(&x.eta).unwrap() * x.nu),
+            };
+            assert_close("eta_R(0)", &out.eta_r, &r0, 1e-15);
+            assert_close("z1", &out.z1, &(x.eta - r0), 1e-15);
+            assert!(out.rho_hat == [SVector::<f64, 6>::zeros(); 4]);
+            // η̇_R(0) enters α (Eq. 15): z2 = η̇ − f(z1) − η̇_R
+            let e = closed_form(
+                &c,
+                &Fixed {
+                    eta_r: r0,
+                    eta_r_dot: rd0,
+                    rho: [SVector::zeros(); 4],
+                    ..odin_fixed()
+                },
+            );
+            assert_close("z2", &out.z2, &e.z2, 1e-12);
+            // the second step does not restart: η_R moved by one interval of Eq. 9
+            let r1 = c.reference.eta_r;
+            c.step(
+                0.05, &x.eta, &x.nu, &desired, &x.u_prev, &mut alloc, &mut out,
+            )
+            .unwrap();
+            assert_eq!(out.eta_r, r1);
         }
     }
 
