@@ -646,6 +646,182 @@ mod tests {
         }
     }
 
+    /// The controller's form of the forces, by hand for a pure translation of ODIN (ν₂ = 0,
+    /// diagonal M_A: no Coriolis term) at zero attitude: the drag D_lin u + D_quad u|u| on each
+    /// translational DOF plus g(0) = (0, 0, B − W, 0, 0, 0); with a current, the drag acts on
+    /// ν_r and agrees with the state derivative.
+    #[test]
+    fn forces_by_hand_for_a_translation() {
+        let v = Fossen6::odin();
+        let p = &v.params;
+        let nu = Vector6::new(0.7, -0.4, 0.2, 0.0, 0.0, 0.0);
+        let f = v.forces(&Vector6::zeros(), &nu, &nu);
+        for i in 0..3 {
+            let d = p.d_lin[i] * nu[i] + p.d_quad[i] * nu[i] * nu[i].abs();
+            let g = if i == 2 { p.buoyancy - p.weight } else { 0.0 };
+            assert_relative_eq!(f[i], d + g, epsilon = 1e-9);
+        }
+        for i in 3..6 {
+            assert_relative_eq!(f[i], 0.0, epsilon = 1e-9);
+        }
+        // with a current: ν̇ of the state derivative = M⁻¹(τ − forces(η, ν, ν − ν_c))
+        let eta = Vector6::new(0.0, 0.0, 0.0, 0.3, -0.2, 0.5);
+        let nu = Vector6::new(0.7, -0.4, 0.2, 0.1, -0.3, 0.2);
+        let vc = Vector3::new(0.3, 0.2, -0.1);
+        let tau = Vector6::new(1.0, 2.0, 3.0, 0.1, 0.2, 0.3);
+        let nu_r = nu - v.current_body(&eta, &vc);
+        let (_, nd) = v.state_derivative(&eta, &nu, &tau, &vc).unwrap();
+        assert_relative_eq!(
+            nd,
+            v.mass_inv() * (tau - v.forces(&eta, &nu, &nu_r)),
+            epsilon = 1e-10
+        );
+    }
+
+    /// The nominal model multiplies every inertial, damping and restoring parameter, and
+    /// nothing else.
+    #[test]
+    fn scaled_multiplies_every_parameter() {
+        let mut p = Fossen6Params::odin();
+        p.added_mass[0][4] = 2.0;
+        p.added_mass[4][0] = 2.0;
+        p.inertia[0][1] = 0.3;
+        p.inertia[1][0] = 0.3;
+        let v = Fossen6::new(p.clone()).unwrap();
+        let n = v.scaled(0.7).unwrap().params;
+        assert_relative_eq!(n.mass, 0.7 * p.mass);
+        assert_relative_eq!(n.weight, 0.7 * p.weight);
+        assert_relative_eq!(n.buoyancy, 0.7 * p.buoyancy);
+        assert_eq!((n.r_g, n.r_b), (p.r_g, p.r_b));
+        for i in 0..6 {
+            assert_relative_eq!(n.d_lin[i], 0.7 * p.d_lin[i]);
+            assert_relative_eq!(n.d_quad[i], 0.7 * p.d_quad[i]);
+            for j in 0..6 {
+                assert_relative_eq!(n.added_mass[i][j], 0.7 * p.added_mass[i][j]);
+            }
+        }
+        for i in 0..3 {
+            for j in 0..3 {
+                assert_relative_eq!(n.inertia[i][j], 0.7 * p.inertia[i][j]);
+            }
+        }
+        let y = Yaw1::beaver2().scaled(0.5).unwrap().params;
+        assert_eq!(
+            (y.inertia, y.d_lin, y.d_quad, y.restoring),
+            (22.0753 * 0.5, 4.4458 * 0.5, 15.4308 * 0.5, 0.5828 * 0.5)
+        );
+        assert!(Yaw1::beaver2().scaled(-1.0).is_err());
+    }
+
+    /// Symmetry is checked to a tolerance relative to the largest entry, 1e-9 (1 + max|m|).
+    #[test]
+    fn symmetry_tolerance_is_relative() {
+        let m = |a: f64| Matrix3::new(0.5, a, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.5);
+        // threshold 1e-9 · 1.5: an asymmetry of 1.2e-9 passes, 1.6e-9 does not
+        assert!(check_spd("m", &m(1.2e-9)).is_ok());
+        let e = check_spd("m", &m(1.6e-9)).unwrap_err().to_string();
+        assert!(e.contains("asymmetry"), "{e}");
+        let e = check_spd(
+            "m",
+            &Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0),
+        );
+        assert!(e.unwrap_err().to_string().contains("positive definite"));
+        let mut p = Fossen6Params::odin();
+        p.added_mass[0][1] = 1.0;
+        let e = Fossen6::new(p).unwrap_err().to_string();
+        assert!(e.contains("vehicle.added_mass"), "{e}");
+        let cases: [(fn(&mut Fossen6Params), &str); 7] = [
+            (|p: &mut Fossen6Params| p.weight = -1.0, "vehicle.weight"),
+            (
+                |p: &mut Fossen6Params| p.buoyancy = -1.0,
+                "vehicle.buoyancy",
+            ),
+            (
+                |p: &mut Fossen6Params| p.r_g[1] = f64::NAN,
+                "vehicle.r_g[1]",
+            ),
+            (
+                |p: &mut Fossen6Params| p.r_b[2] = f64::NAN,
+                "vehicle.r_b[2]",
+            ),
+            (
+                |p: &mut Fossen6Params| p.d_lin[4] = -1.0,
+                "vehicle.d_lin[4]",
+            ),
+            (
+                |p: &mut Fossen6Params| p.d_quad[5] = -1.0,
+                "vehicle.d_quad[5]",
+            ),
+            (
+                |p: &mut Fossen6Params| p.added_mass[2][3] = f64::NAN,
+                "vehicle.added_mass[2][3]",
+            ),
+        ];
+        for (f, name) in cases {
+            let mut p = Fossen6Params::odin();
+            f(&mut p);
+            let e = Fossen6::new(p).unwrap_err().to_string();
+            assert!(e.contains(&format!("`{name}`")), "{name}: {e}");
+        }
+        for (y, name) in [
+            (
+                Yaw1Params {
+                    inertia: 0.0,
+                    ..Yaw1Params::beaver2()
+                },
+                "vehicle.inertia",
+            ),
+            (
+                Yaw1Params {
+                    d_lin: -1.0,
+                    ..Yaw1Params::beaver2()
+                },
+                "vehicle.d_lin",
+            ),
+            (
+                Yaw1Params {
+                    d_quad: -1.0,
+                    ..Yaw1Params::beaver2()
+                },
+                "vehicle.d_quad",
+            ),
+            (
+                Yaw1Params {
+                    restoring: f64::NAN,
+                    ..Yaw1Params::beaver2()
+                },
+                "vehicle.restoring",
+            ),
+        ] {
+            let e = Yaw1::new(y).unwrap_err().to_string();
+            assert!(e.contains(&format!("`{name}`")), "{name}: {e}");
+        }
+    }
+
+    /// Beaver 2's yaw model by hand: M_ψ ṙ = T_r − D_ψ1 r − D_ψ2 r|r| − g_ψ (Eq. 28), J = 1.
+    #[test]
+    fn yaw_model_by_hand() {
+        let y = Yaw1::beaver2();
+        for r in [0.4, -0.7] {
+            let (eta_dot, nu_dot) = y
+                .state_derivative(
+                    &Vector1::new(0.3),
+                    &Vector1::new(r),
+                    &Vector1::new(2.0),
+                    &Vector3::new(1.0, 1.0, 0.0),
+                )
+                .unwrap();
+            assert_relative_eq!(eta_dot[0], r);
+            let expected = (2.0 - 4.4458 * r - 15.4308 * r * r.abs() - 0.5828) / 22.0753;
+            assert_relative_eq!(nu_dot[0], expected, epsilon = 1e-12);
+        }
+        let z = Vector1::new(0.3);
+        assert_eq!(y.J(&z).unwrap(), Matrix1::identity());
+        assert_eq!(y.J_inv(&z), Matrix1::identity());
+        assert_eq!(y.J_dot(&z, &z).unwrap(), Matrix1::zeros());
+        assert_eq!(y.mass_inv()[0], 1.0 / 22.0753);
+    }
+
     #[test]
     fn restoring_moments_right_the_vehicle() {
         let v = Fossen6::odin();
