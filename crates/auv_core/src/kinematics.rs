@@ -278,6 +278,56 @@ mod tests {
         assert_relative_eq!(jdn, J_dot(&eta, &nu).unwrap() * nu, epsilon = 1e-13);
     }
 
+    /// R_zyx = R_z(ψ) R_y(θ) R_x(φ) from the elementary rotations, and T_θ of Fossen (2011),
+    /// Eq. 2.29, typed: [[1, sφ tθ, cφ tθ], [0, cφ, −sφ], [0, sφ/cθ, cφ/cθ]]; J = diag(R, T).
+    #[test]
+    fn rotation_and_t_by_hand() {
+        let (s, c) = (f64::sin, f64::cos);
+        for (phi, theta, psi) in [(0.3, -0.4, 1.2), (-2.5, 1.1, -0.6), (0.0, 0.0, 2.0)] {
+            let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, c(phi), -s(phi), 0.0, s(phi), c(phi));
+            let ry = Matrix3::new(
+                c(theta),
+                0.0,
+                s(theta),
+                0.0,
+                1.0,
+                0.0,
+                -s(theta),
+                0.0,
+                c(theta),
+            );
+            let rz = Matrix3::new(c(psi), -s(psi), 0.0, s(psi), c(psi), 0.0, 0.0, 0.0, 1.0);
+            let r = rz * ry * rx;
+            assert_relative_eq!(Rzyx(phi, theta, psi), r, epsilon = 1e-14);
+            let t = Matrix3::new(
+                1.0,
+                s(phi) * theta.tan(),
+                c(phi) * theta.tan(),
+                0.0,
+                c(phi),
+                -s(phi),
+                0.0,
+                s(phi) / c(theta),
+                c(phi) / c(theta),
+            );
+            assert_relative_eq!(Tzyx(phi, theta).unwrap(), t, epsilon = 1e-13);
+            assert_relative_eq!(
+                Tzyx_inv(phi, theta),
+                t.try_inverse().unwrap(),
+                epsilon = 1e-12
+            );
+            let eta = eta_of(phi, theta, psi);
+            let j = J(&eta).unwrap();
+            assert_relative_eq!(j.fixed_view::<3, 3>(0, 0).into_owned(), r, epsilon = 1e-14);
+            assert_relative_eq!(j.fixed_view::<3, 3>(3, 3).into_owned(), t, epsilon = 1e-13);
+            assert_eq!(
+                j.fixed_view::<3, 3>(0, 3).norm() + j.fixed_view::<3, 3>(3, 0).norm(),
+                0.0
+            );
+            assert_relative_eq!(J_inv(&eta), j.try_inverse().unwrap(), epsilon = 1e-12);
+        }
+    }
+
     #[test]
     fn skew_is_cross_product() {
         let a = Vector3::new(1.0, 2.0, 3.0);
