@@ -906,21 +906,25 @@ mod tests {
     }
 
     /// The same closed form with Eq. 19c/20d as printed (Literal), without fault compensation
-    /// (Off), and through the guidance tube (z1, z2 soft-clamped beyond 2ε), with a leak on ρ̂3.
+    /// (Off), through the guidance tube (z1, z2 soft-clamped beyond 2ε), and with k ≠ 1, with a
+    /// leak on ρ̂3.
     #[test]
     fn odin_law_variants_match_the_closed_form() {
         let x = Fixed {
             eta: odin_fixed().eta + SVector::from([0.4, 0.0, 0.3, 0.2, 0.0, 0.0]),
             ..odin_fixed()
         };
-        for (comp, tube) in [
-            (FaultCompensation::Literal, false),
-            (FaultCompensation::Off, false),
-            (FaultCompensation::AppliedBound, true),
-            (FaultCompensation::Literal, true),
+        for (comp, tube, k) in [
+            (FaultCompensation::Literal, false, 1.0),
+            (FaultCompensation::Off, false, 1.0),
+            (FaultCompensation::AppliedBound, true, 1.0),
+            (FaultCompensation::Literal, true, 1.0),
+            // k ≠ 1: k² and 2k of Eq. 15's derivative are not 1 and 2
+            (FaultCompensation::AppliedBound, false, 1.7),
         ] {
             let mut c = odin_controller(1e6, 1e9);
             c.settings.fault_compensation = comp;
+            c.settings.k = k;
             c.settings.rho3_leak = 0.3;
             c.tube = tube;
             let e = closed_form(&c, &x);
@@ -934,7 +938,7 @@ mod tests {
                 assert!(clamped >= 1 && clamped2 >= 1, "{clamped} {clamped2}");
             }
             let out = one_step(&mut c, &x);
-            let what = format!("{comp:?} tube {tube}");
+            let what = format!("{comp:?} tube {tube} k {k}");
             assert_close(&format!("{what}: z2"), &out.z2, &e.z2, 1e-12);
             assert_close(
                 &format!("{what}: alpha_dot"),
