@@ -248,6 +248,21 @@ mod tests {
                 .unwrap()
                 .is_none()
         );
+        assert!(ThrusterDynamicsConfig::None.is_none());
+        assert!(!ThrusterDynamicsConfig::FirstOrder { time_constant: 0.1 }.is_none());
+    }
+
+    /// The unit DC gain is checked to 1e-9 relative to den's constant term: the T200 model with
+    /// num's constant off by 5e-10 relative passes, by 2e-9 it is rejected.
+    #[test]
+    fn dc_gain_tolerance_is_relative() {
+        let tf = |c0: f64| ThrusterDynamicsConfig::TransferFunction {
+            den: vec![1.0, 89.0, 9258.0, 108700.0],
+            num: vec![6136.0, c0],
+        };
+        assert!(ThrusterDynamics::<1>::new(&tf(108700.0 * (1.0 + 5e-10)), 0.05).is_ok());
+        let e = ThrusterDynamics::<1>::new(&tf(108700.0 * (1.0 + 2e-9)), 0.05).unwrap_err();
+        assert!(e.to_string().contains("thrusters.dynamics.num"), "{e}");
     }
 
     #[test]

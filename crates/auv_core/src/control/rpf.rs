@@ -297,6 +297,17 @@ mod tests {
         }
     }
 
+    /// Omitted `power` and `a` take their defaults, N = 2 and a = 1e-3.
+    #[test]
+    fn settings_defaults_when_omitted() {
+        let j = r#"{"eps": [0.3, 0.3, 0.3, 0.15, 0.15, 0.15],
+                   "kp": [2500, 2500, 2500, 1500, 1500, 1500],
+                   "kv": [500, 500, 500, 30, 30, 30], "ld": [20, 20, 20, 20, 20, 20, 20,
+                   20, 20, 20, 20, 20, 20]}"#;
+        let s: RpfSettings = serde_json::from_str(j).unwrap();
+        assert_eq!(s, RpfSettings::paper());
+    }
+
     /// The ellipse's derivatives by central differences against the analytic ones
     /// (x = 6(1 − cos ωt), y = 3 sin ωt, z = −0.2 x, ω = 0.15), one-sided at t = 0.
     #[test]
