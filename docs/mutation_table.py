@@ -34,7 +34,7 @@ def latest_outcomes(dirs: list[str]) -> dict[str, tuple[str, str]]:
 def main(dirs: list[str]) -> None:
     outcomes = latest_outcomes(dirs)
     counts: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
-    for name, (file, summary) in outcomes.items():
+    for file, summary in outcomes.values():
         counts[file][summary] += 1
     print("| file | caught | missed | timeout | unviable | score |")
     print("|---|---:|---:|---:|---:|---:|")
