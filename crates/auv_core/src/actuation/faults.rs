@@ -422,6 +422,18 @@ mod tests {
         );
     }
 
+    /// Eq. 26 at points where the ramp's sine is neither 0 nor ±1: s = 1 and s = 16 (s = t − t0).
+    #[test]
+    fn eq26_between_the_peaks() {
+        let f = FaultProfile::Eq26 { onset: 20.0 };
+        for s in [1.0, 16.0] {
+            let k = 0.29 / 30.0 * s + 0.01 * (PI / 5.0 * s).sin();
+            assert!((f.k(20.0 + s) - k).abs() < 1e-15, "s {s}");
+        }
+        let k = 0.29 + 0.01 * (PI / 10.0 * 3.0).sin();
+        assert!((f.k(53.0) - k).abs() < 1e-15);
+    }
+
     #[test]
     fn defaults_of_every_profile() {
         let p = |j: &str| serde_json::from_str::<FaultProfile>(j).unwrap();
