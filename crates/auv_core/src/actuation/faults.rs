@@ -634,5 +634,16 @@ mod tests {
             (i.k(1.0), i.k(1.999), i.k(2.0), i.k(3.0)),
             (0.7, 0.7, 0.0, 0.7)
         );
+        // the phase counts from the onset (2 · onset is not a multiple of the period here)
+        let i = FaultProfile::Intermittent {
+            onset: 0.5,
+            period: 2.0,
+            duty: 0.5,
+            k: 0.6,
+        };
+        assert_eq!(
+            (i.k(0.4), i.k(0.5), i.k(1.4), i.k(1.6), i.k(2.6)),
+            (0.0, 0.6, 0.6, 0.0, 0.6)
+        );
     }
 }

@@ -375,6 +375,38 @@ mod tests {
         Allocation::new(cfg, arr).unwrap()
     }
 
+    /// The names used in scenarios and logs, and the constrained allocator's defaults
+    /// (ε = 1e-9, 100 iterations) when a scenario leaves them out.
+    #[test]
+    fn names_and_defaults() {
+        let names: Vec<&str> = [
+            AllocationConfig::Paper,
+            AllocationConfig::PseudoInverse,
+            AllocationConfig::Weighted,
+            AllocationConfig::constrained(),
+        ]
+        .iter()
+        .map(|c| c.name())
+        .collect();
+        assert_eq!(
+            names,
+            ["paper", "pseudo_inverse", "weighted", "constrained"]
+        );
+        let c: AllocationConfig = serde_json::from_str(r#"{"kind": "constrained"}"#).unwrap();
+        assert_eq!(
+            c,
+            AllocationConfig::Constrained {
+                wrench_weights: vec![],
+                regularization: 1e-9,
+                max_iterations: 100
+            }
+        );
+        assert_eq!(c, AllocationConfig::constrained());
+        assert_eq!(AllocationConfig::default(), AllocationConfig::Paper);
+        assert!(odin(AllocationConfig::Paper).is_paper());
+        assert!(!odin(AllocationConfig::Weighted).is_paper());
+    }
+
     #[test]
     fn every_allocator_delivers_an_attainable_wrench_exactly() {
         let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
