@@ -458,6 +458,79 @@ mod tests {
         assert!((a.thrusters.b * u - tau).norm() < 1e-5 * tau.norm());
     }
 
+    /// The pseudo-inverse allocator subtracts the known wrench of a stuck thruster:
+    /// u* = B⁺ (τ − b₅ u₅,stuck).
+    #[test]
+    fn pseudo_inverse_subtracts_the_stuck_wrench() {
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        let mut a = odin(AllocationConfig::PseudoInverse);
+        a.estimate.stuck[5] = true;
+        a.estimate.stuck_thrust[5] = 50.0;
+        let out = a.allocate(&tau, &lo, &hi);
+        let b = a.thrusters.b;
+        let b_pinv = b.transpose() * (b * b.transpose()).try_inverse().unwrap();
+        let expected = b_pinv * (tau - b.column(5) * 50.0);
+        assert!((out.u_star - expected).norm() < 1e-9 * expected.norm());
+        assert!((out.u - expected).norm() < 1e-9 * expected.norm());
+    }
+
+    /// The probing signal, by hand: s_j = a_j sin(2π (0.07 + 0.029 j) t + 1.3 j) with
+    /// a_j = fraction · min(|u_min,j|, u_max,j), t = k T at the k-th allocation, projected onto
+    /// the null space of B (healthy: P = I − Bᵀ(BBᵀ + λI)⁻¹B, λ = 1e-7 max diag BBᵀ): the
+    /// commands change, the wrench does not. The paper's allocator ignores it.
+    #[test]
+    fn probing_signal_is_the_projected_sum_of_sinusoids() {
+        let lim = ThrusterLimits::new(
+            SVector::repeat(-150.0),
+            SVector::repeat(200.0),
+            SVector::repeat(-100.0),
+            SVector::repeat(100.0),
+        )
+        .unwrap();
+        let arr = ThrusterArray::new(odin_b(), lim).unwrap();
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-1e3), SVector::repeat(1e3));
+        let b = arr.b;
+        let g = b * b.transpose();
+        let lam = 1e-7 * g.diagonal().max();
+        let pinv = b.transpose()
+            * (g + SMatrix::<f64, 6, 6>::identity() * lam)
+                .try_inverse()
+                .unwrap();
+        let proj = SMatrix::<f64, 8, 8>::identity() - pinv * b;
+        let mut plain = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
+        let mut a = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
+        a.set_excitation(0.1, 0.05);
+        for k in 0..3 {
+            let t = k as f64 * 0.05;
+            let s = SVector::<f64, 8>::from_fn(|j, _| {
+                let f = 0.07 + 0.029 * j as f64;
+                15.0 * (std::f64::consts::TAU * f * t + 1.3 * j as f64).sin()
+            });
+            let out = a.allocate(&tau, &lo, &hi);
+            let base = plain.allocate(&tau, &lo, &hi);
+            let probe = out.u - base.u;
+            assert!(
+                (probe - proj * s).norm() < 1e-9,
+                "k {k}: {probe:?} vs {:?}",
+                proj * s
+            );
+            assert!(probe.norm() > 1.0);
+            // no wrench, up to the ridge λ of the weighted pseudo-inverse
+            let w = (b * probe).norm();
+            assert!(w < 1e-5 * s.norm(), "the probe adds a wrench {w:e}");
+            assert!(!out.degraded);
+        }
+        let mut p = Allocation::new(AllocationConfig::Paper, arr).unwrap();
+        p.set_excitation(0.1, 0.05);
+        let out = p.allocate(&tau, &lo, &hi);
+        assert!(
+            (out.u - b.transpose() * (b * b.transpose()).try_inverse().unwrap() * tau).norm()
+                < 1e-9
+        );
+    }
+
     #[test]
     fn unattainable_demand_is_flagged_and_limits_hold() {
         let tau = SVector::<f64, 6>::from_column_slice(&[2000.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
