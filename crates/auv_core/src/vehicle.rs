@@ -564,9 +564,9 @@ mod tests {
             assert_relative_eq!(p.d_quad[i], *x, max_relative = 1e-9);
         }
         let ma_diag = [a, a, a, 0.5, 0.5, 0.5];
-        for i in 0..6 {
+        for (i, d) in ma_diag.iter().enumerate() {
             for j in 0..6 {
-                let x = if i == j { ma_diag[i] } else { 0.0 };
+                let x = if i == j { *d } else { 0.0 };
                 assert_relative_eq!(p.added_mass[i][j], x, max_relative = 1e-9);
             }
         }
@@ -730,7 +730,8 @@ mod tests {
         p.added_mass[0][1] = 1.0;
         let e = Fossen6::new(p).unwrap_err().to_string();
         assert!(e.contains("vehicle.added_mass"), "{e}");
-        let cases: [(fn(&mut Fossen6Params), &str); 7] = [
+        type Edit = fn(&mut Fossen6Params);
+        let cases: [(Edit, &str); 7] = [
             (|p: &mut Fossen6Params| p.weight = -1.0, "vehicle.weight"),
             (
                 |p: &mut Fossen6Params| p.buoyancy = -1.0,

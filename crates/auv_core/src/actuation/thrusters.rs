@@ -215,6 +215,7 @@ mod tests {
     /// 0.7071067812, R s = 0.381 · s = 0.2694076836, R_z = 0.508 (the printed 6th row has seven
     /// entries; the eighth, a vertical thruster's yaw arm, is 0 as in rows 1–2).
     #[test]
+    #[allow(clippy::approx_constant)] // sin(π/4) typed from the paper on purpose, not computed
     fn odin_b_is_the_printed_matrix() {
         let (s, rs, rz) = (0.707_106_781_2, 0.269_407_683_6, 0.508);
         #[rustfmt::skip]
