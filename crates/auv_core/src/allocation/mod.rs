@@ -473,6 +473,21 @@ mod tests {
         let expected = b_pinv * (tau - b.column(5) * 50.0);
         assert!((out.u_star - expected).norm() < 1e-9 * expected.norm());
         assert!((out.u - expected).norm() < 1e-9 * expected.norm());
+        // the weighted allocator too, with the stuck thruster's column removed: the healthy
+        // seven deliver τ − b₅ · 50 N (ODIN keeps rank 6 without thruster 5)
+        let mut w = odin(AllocationConfig::Weighted);
+        w.estimate.stuck[5] = true;
+        w.estimate.stuck_thrust[5] = 50.0;
+        let out = w.allocate(&tau, &lo, &hi);
+        assert_eq!(out.u[5], 0.0);
+        let mut u = out.u;
+        u[5] = 50.0;
+        assert!(
+            (b * u - tau).norm() < 1e-5 * tau.norm(),
+            "{:?}",
+            b * u - tau
+        );
+        assert!(!out.degraded && out.unattainable.norm() < 1e-5 * tau.norm());
     }
 
     /// The probing signal, by hand: s_j = a_j sin(2π (0.07 + 0.029 j) t + 1.3 j) with
