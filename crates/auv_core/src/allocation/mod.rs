@@ -490,6 +490,19 @@ mod tests {
         assert!(!out.degraded && out.unattainable.norm() < 1e-5 * tau.norm());
     }
 
+    /// A thruster counts as lost below an effectiveness of 0.2 (`LOST_EFFECTIVENESS`), not at it.
+    #[test]
+    fn lost_below_the_effectiveness_threshold() {
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        for (e, lost) in [(0.2, false), (0.199, true)] {
+            let mut a = odin(AllocationConfig::Weighted);
+            a.estimate.effectiveness[3] = e;
+            let out = a.allocate(&tau, &lo, &hi);
+            assert_eq!(out.u[3] == 0.0, lost, "effectiveness {e}: {:?}", out.u);
+        }
+    }
+
     /// The probing signal, by hand: s_j = a_j sin(2π (0.07 + 0.029 j) t + 1.3 j) with
     /// a_j = fraction · min(|u_min,j|, u_max,j), t = k T at the k-th allocation, projected onto
     /// the null space of B (healthy: P = I − Bᵀ(BBᵀ + λI)⁻¹B, λ = 1e-7 max diag BBᵀ): the
