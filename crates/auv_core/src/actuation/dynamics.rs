@@ -280,6 +280,28 @@ mod tests {
         assert_relative_eq!(d.output()[0], 1.0 - (-10.0f64).exp(), epsilon = 1e-12);
     }
 
+    /// A command of 40 N from rest gives 40 × the unit closed form (the model is linear: the
+    /// mean over [0, T] is 40 (1 − τ/T (1 − e^{−T/τ}))), and `reset` brings every thruster
+    /// back to rest.
+    #[test]
+    fn first_order_scales_with_the_command_and_resets() {
+        let (tau, dt) = (0.05, 0.01);
+        let cfg = ThrusterDynamicsConfig::FirstOrder { time_constant: tau };
+        let mut d = ThrusterDynamics::<2>::new(&cfg, dt).unwrap().unwrap();
+        let first = d.step(&SVector::from([40.0, -10.0]));
+        let unit = 1.0 - tau / dt * (1.0 - (-dt / tau).exp());
+        assert_relative_eq!(first[0], 40.0 * unit, epsilon = 1e-12);
+        assert_relative_eq!(first[1], -10.0 * unit, epsilon = 1e-12);
+        assert!(d.output()[0] > 1.0);
+        d.reset();
+        assert_eq!(d.output(), SVector::<f64, 2>::zeros());
+        assert_relative_eq!(
+            d.step(&SVector::from([40.0, -10.0]))[0],
+            40.0 * unit,
+            epsilon = 1e-12
+        );
+    }
+
     #[test]
     fn first_order_equals_its_transfer_function() {
         let dt = 0.02;
