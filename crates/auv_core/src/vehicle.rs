@@ -544,6 +544,285 @@ mod tests {
         assert_relative_eq!(g[2], 10.0, epsilon = 1e-9);
     }
 
+    /// The ODIN-like preset pinned, value by value, to the table of docs/model.md §1 (the paper
+    /// prints no ODIN parameters; §5.1 cites Podder & Sarkar 2001): literals typed from that
+    /// table, with a = ½ρ(4/3)πr³ and c = ½ρ C_d πr² (ρ = 1025, r = 0.31, C_d = 0.5) evaluated
+    /// by hand to 10 digits.
+    #[test]
+    fn odin_preset_is_the_documented_table() {
+        let p = Fossen6Params::odin();
+        let (a, c) = (63.953_977_61, 77.363_682_59);
+        assert_eq!(p.mass, 125.0);
+        assert_eq!(p.r_g, [0.0, 0.0, 0.05]);
+        assert_eq!(p.r_b, [0.0, 0.0, 0.0]);
+        assert_eq!(
+            p.inertia,
+            [[5.0, 0.0, 0.0], [0.0, 5.0, 0.0], [0.0, 0.0, 5.0]]
+        );
+        assert_eq!(p.d_lin, [20.0, 20.0, 20.0, 5.0, 5.0, 5.0]);
+        for (i, x) in [c, c, c, 10.0, 10.0, 10.0].iter().enumerate() {
+            assert_relative_eq!(p.d_quad[i], *x, max_relative = 1e-9);
+        }
+        let ma_diag = [a, a, a, 0.5, 0.5, 0.5];
+        for (i, d) in ma_diag.iter().enumerate() {
+            for j in 0..6 {
+                let x = if i == j { *d } else { 0.0 };
+                assert_relative_eq!(p.added_mass[i][j], x, max_relative = 1e-9);
+            }
+        }
+        assert_eq!(p.weight, 1226.25);
+        assert_eq!(p.buoyancy, 1236.25);
+        // the resulting M of the same section: M_11 ≈ 188.95, M_44 = 5.5, m z_g = 6.25
+        let v = Fossen6::new(p).unwrap();
+        assert_relative_eq!(v.mass()[(0, 0)], 188.953_977_61, max_relative = 1e-9);
+        assert_relative_eq!(v.mass()[(4, 4)], 5.5, max_relative = 1e-12);
+        assert_relative_eq!(v.mass()[(0, 4)], 6.25, max_relative = 1e-12);
+        assert_relative_eq!(v.mass()[(1, 3)], -6.25, max_relative = 1e-12);
+    }
+
+    /// Beaver 2's yaw model pinned to the paper's §5.2 (Eq. 28): M_ψ = 22.0753,
+    /// D_ψ1 = 4.4458, D_ψ2 = 15.4308, g_ψ = 0.5828.
+    #[test]
+    fn beaver2_preset_is_the_printed_values() {
+        assert_eq!(
+            Yaw1Params::beaver2(),
+            Yaw1Params {
+                inertia: 22.0753,
+                d_lin: 4.4458,
+                d_quad: 15.4308,
+                restoring: 0.5828,
+            }
+        );
+    }
+
+    /// R_zyx = R_z(ψ) R_y(θ) R_x(φ), composed from the elementary rotations (Fossen 2011, §2.2).
+    fn rotation_by_hand(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
+        let (s, c) = (f64::sin, f64::cos);
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, c(phi), -s(phi), 0.0, s(phi), c(phi));
+        let ry = Matrix3::new(
+            c(theta),
+            0.0,
+            s(theta),
+            0.0,
+            1.0,
+            0.0,
+            -s(theta),
+            0.0,
+            c(theta),
+        );
+        let rz = Matrix3::new(c(psi), -s(psi), 0.0, s(psi), c(psi), 0.0, 0.0, 0.0, 1.0);
+        rz * ry * rx
+    }
+
+    /// A vehicle that drifts with a uniform current without rotating (ν₁ = ν_c = Rᵀ v_c,
+    /// ν₂ = 0) feels no drag, no added-mass force and no Coriolis force (C_RB(ν)ν = 0 for
+    /// ν₂ = 0): M ν̇ = τ − g(η). Both the trait's ν̇ and Fossen6's own state derivative.
+    #[test]
+    fn vehicle_drifting_with_the_current_feels_only_thrust_and_restoring_forces() {
+        let v = Fossen6::odin();
+        let vc = Vector3::new(0.4, -0.3, 0.1);
+        let tau = Vector6::new(3.0, -2.0, 1.0, 0.3, -0.2, 0.1);
+        for (phi, theta, psi) in [(0.3, -0.2, 1.1), (-0.5, 0.4, -2.0)] {
+            let eta = Vector6::new(1.0, 2.0, -3.0, phi, theta, psi);
+            let vb = rotation_by_hand(phi, theta, psi).transpose() * vc;
+            let nu = Vector6::new(vb[0], vb[1], vb[2], 0.0, 0.0, 0.0);
+            let nu_c = v.current_body(&eta, &vc);
+            assert_relative_eq!(nu_c, nu, epsilon = 1e-12);
+            let expected = v.mass_inv() * (tau - v.gvect(&eta));
+            assert_relative_eq!(v.nu_dot(&eta, &nu, &tau, &nu_c), expected, epsilon = 1e-10);
+            let (eta_dot, nu_dot) = v.state_derivative(&eta, &nu, &tau, &vc).unwrap();
+            assert_relative_eq!(nu_dot, expected, epsilon = 1e-10);
+            // η̇ = J ν: the body drifts with the earth-frame current
+            assert_relative_eq!(
+                eta_dot,
+                Vector6::new(vc[0], vc[1], vc[2], 0.0, 0.0, 0.0),
+                epsilon = 1e-12
+            );
+            // still water: the same motion is braked by drag
+            let (_, still) = v
+                .state_derivative(&eta, &nu, &tau, &Vector3::zeros())
+                .unwrap();
+            assert!((still - expected).norm() > 1e-3);
+        }
+    }
+
+    /// The controller's form of the forces, by hand for a pure translation of ODIN (ν₂ = 0,
+    /// diagonal M_A: no Coriolis term) at zero attitude: the drag D_lin u + D_quad u|u| on each
+    /// translational DOF plus g(0) = (0, 0, B − W, 0, 0, 0); with a current, the drag acts on
+    /// ν_r and agrees with the state derivative.
+    #[test]
+    fn forces_by_hand_for_a_translation() {
+        let v = Fossen6::odin();
+        let p = &v.params;
+        let nu = Vector6::new(0.7, -0.4, 0.2, 0.0, 0.0, 0.0);
+        let f = v.forces(&Vector6::zeros(), &nu, &nu);
+        for i in 0..3 {
+            let d = p.d_lin[i] * nu[i] + p.d_quad[i] * nu[i] * nu[i].abs();
+            let g = if i == 2 { p.buoyancy - p.weight } else { 0.0 };
+            assert_relative_eq!(f[i], d + g, epsilon = 1e-9);
+        }
+        for i in 3..6 {
+            assert_relative_eq!(f[i], 0.0, epsilon = 1e-9);
+        }
+        // with a current: ν̇ of the state derivative = M⁻¹(τ − forces(η, ν, ν − ν_c))
+        let eta = Vector6::new(0.0, 0.0, 0.0, 0.3, -0.2, 0.5);
+        let nu = Vector6::new(0.7, -0.4, 0.2, 0.1, -0.3, 0.2);
+        let vc = Vector3::new(0.3, 0.2, -0.1);
+        let tau = Vector6::new(1.0, 2.0, 3.0, 0.1, 0.2, 0.3);
+        let nu_r = nu - v.current_body(&eta, &vc);
+        let (_, nd) = v.state_derivative(&eta, &nu, &tau, &vc).unwrap();
+        assert_relative_eq!(
+            nd,
+            v.mass_inv() * (tau - v.forces(&eta, &nu, &nu_r)),
+            epsilon = 1e-10
+        );
+    }
+
+    /// The nominal model multiplies every inertial, damping and restoring parameter, and
+    /// nothing else.
+    #[test]
+    fn scaled_multiplies_every_parameter() {
+        let mut p = Fossen6Params::odin();
+        p.added_mass[0][4] = 2.0;
+        p.added_mass[4][0] = 2.0;
+        p.inertia[0][1] = 0.3;
+        p.inertia[1][0] = 0.3;
+        let v = Fossen6::new(p.clone()).unwrap();
+        let n = v.scaled(0.7).unwrap().params;
+        assert_relative_eq!(n.mass, 0.7 * p.mass);
+        assert_relative_eq!(n.weight, 0.7 * p.weight);
+        assert_relative_eq!(n.buoyancy, 0.7 * p.buoyancy);
+        assert_eq!((n.r_g, n.r_b), (p.r_g, p.r_b));
+        for i in 0..6 {
+            assert_relative_eq!(n.d_lin[i], 0.7 * p.d_lin[i]);
+            assert_relative_eq!(n.d_quad[i], 0.7 * p.d_quad[i]);
+            for j in 0..6 {
+                assert_relative_eq!(n.added_mass[i][j], 0.7 * p.added_mass[i][j]);
+            }
+        }
+        for i in 0..3 {
+            for j in 0..3 {
+                assert_relative_eq!(n.inertia[i][j], 0.7 * p.inertia[i][j]);
+            }
+        }
+        let y = Yaw1::beaver2().scaled(0.5).unwrap().params;
+        assert_eq!(
+            (y.inertia, y.d_lin, y.d_quad, y.restoring),
+            (22.0753 * 0.5, 4.4458 * 0.5, 15.4308 * 0.5, 0.5828 * 0.5)
+        );
+        assert!(Yaw1::beaver2().scaled(-1.0).is_err());
+    }
+
+    /// Symmetry is checked to a tolerance relative to the largest entry, 1e-9 (1 + max|m|).
+    #[test]
+    fn symmetry_tolerance_is_relative() {
+        let m = |a: f64| Matrix3::new(0.5, a, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.5);
+        // threshold 1e-9 · 1.5: an asymmetry of 1.2e-9 passes, 1.6e-9 does not
+        assert!(check_spd("m", &m(1.2e-9)).is_ok());
+        let e = check_spd("m", &m(1.6e-9)).unwrap_err().to_string();
+        assert!(e.contains("asymmetry"), "{e}");
+        let e = check_spd(
+            "m",
+            &Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0),
+        );
+        assert!(e.unwrap_err().to_string().contains("positive definite"));
+        let mut p = Fossen6Params::odin();
+        p.added_mass[0][1] = 1.0;
+        let e = Fossen6::new(p).unwrap_err().to_string();
+        assert!(e.contains("vehicle.added_mass"), "{e}");
+        type Edit = fn(&mut Fossen6Params);
+        let cases: [(Edit, &str); 7] = [
+            (|p: &mut Fossen6Params| p.weight = -1.0, "vehicle.weight"),
+            (
+                |p: &mut Fossen6Params| p.buoyancy = -1.0,
+                "vehicle.buoyancy",
+            ),
+            (
+                |p: &mut Fossen6Params| p.r_g[1] = f64::NAN,
+                "vehicle.r_g[1]",
+            ),
+            (
+                |p: &mut Fossen6Params| p.r_b[2] = f64::NAN,
+                "vehicle.r_b[2]",
+            ),
+            (
+                |p: &mut Fossen6Params| p.d_lin[4] = -1.0,
+                "vehicle.d_lin[4]",
+            ),
+            (
+                |p: &mut Fossen6Params| p.d_quad[5] = -1.0,
+                "vehicle.d_quad[5]",
+            ),
+            (
+                |p: &mut Fossen6Params| p.added_mass[2][3] = f64::NAN,
+                "vehicle.added_mass[2][3]",
+            ),
+        ];
+        for (f, name) in cases {
+            let mut p = Fossen6Params::odin();
+            f(&mut p);
+            let e = Fossen6::new(p).unwrap_err().to_string();
+            assert!(e.contains(&format!("`{name}`")), "{name}: {e}");
+        }
+        for (y, name) in [
+            (
+                Yaw1Params {
+                    inertia: 0.0,
+                    ..Yaw1Params::beaver2()
+                },
+                "vehicle.inertia",
+            ),
+            (
+                Yaw1Params {
+                    d_lin: -1.0,
+                    ..Yaw1Params::beaver2()
+                },
+                "vehicle.d_lin",
+            ),
+            (
+                Yaw1Params {
+                    d_quad: -1.0,
+                    ..Yaw1Params::beaver2()
+                },
+                "vehicle.d_quad",
+            ),
+            (
+                Yaw1Params {
+                    restoring: f64::NAN,
+                    ..Yaw1Params::beaver2()
+                },
+                "vehicle.restoring",
+            ),
+        ] {
+            let e = Yaw1::new(y).unwrap_err().to_string();
+            assert!(e.contains(&format!("`{name}`")), "{name}: {e}");
+        }
+    }
+
+    /// Beaver 2's yaw model by hand: M_ψ ṙ = T_r − D_ψ1 r − D_ψ2 r|r| − g_ψ (Eq. 28), J = 1.
+    #[test]
+    fn yaw_model_by_hand() {
+        let y = Yaw1::beaver2();
+        for r in [0.4, -0.7] {
+            let (eta_dot, nu_dot) = y
+                .state_derivative(
+                    &Vector1::new(0.3),
+                    &Vector1::new(r),
+                    &Vector1::new(2.0),
+                    &Vector3::new(1.0, 1.0, 0.0),
+                )
+                .unwrap();
+            assert_relative_eq!(eta_dot[0], r);
+            let expected = (2.0 - 4.4458 * r - 15.4308 * r * r.abs() - 0.5828) / 22.0753;
+            assert_relative_eq!(nu_dot[0], expected, epsilon = 1e-12);
+        }
+        let z = Vector1::new(0.3);
+        assert_eq!(y.J(&z).unwrap(), Matrix1::identity());
+        assert_eq!(y.J_inv(&z), Matrix1::identity());
+        assert_eq!(y.J_dot(&z, &z).unwrap(), Matrix1::zeros());
+        assert_eq!(y.mass_inv()[0], 1.0 / 22.0753);
+    }
+
     #[test]
     fn restoring_moments_right_the_vehicle() {
         let v = Fossen6::odin();

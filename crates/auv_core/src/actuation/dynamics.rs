@@ -248,6 +248,21 @@ mod tests {
                 .unwrap()
                 .is_none()
         );
+        assert!(ThrusterDynamicsConfig::None.is_none());
+        assert!(!ThrusterDynamicsConfig::FirstOrder { time_constant: 0.1 }.is_none());
+    }
+
+    /// The unit DC gain is checked to 1e-9 relative to den's constant term: the T200 model with
+    /// num's constant off by 5e-10 relative passes, by 2e-9 it is rejected.
+    #[test]
+    fn dc_gain_tolerance_is_relative() {
+        let tf = |c0: f64| ThrusterDynamicsConfig::TransferFunction {
+            den: vec![1.0, 89.0, 9258.0, 108700.0],
+            num: vec![6136.0, c0],
+        };
+        assert!(ThrusterDynamics::<1>::new(&tf(108700.0 * (1.0 + 5e-10)), 0.05).is_ok());
+        let e = ThrusterDynamics::<1>::new(&tf(108700.0 * (1.0 + 2e-9)), 0.05).unwrap_err();
+        assert!(e.to_string().contains("thrusters.dynamics.num"), "{e}");
     }
 
     #[test]
@@ -263,6 +278,28 @@ mod tests {
         }
         // the end-of-interval output after 50 steps: 1 − e^{−0.5/0.05}
         assert_relative_eq!(d.output()[0], 1.0 - (-10.0f64).exp(), epsilon = 1e-12);
+    }
+
+    /// A command of 40 N from rest gives 40 × the unit closed form (the model is linear: the
+    /// mean over [0, T] is 40 (1 − τ/T (1 − e^{−T/τ}))), and `reset` brings every thruster
+    /// back to rest.
+    #[test]
+    fn first_order_scales_with_the_command_and_resets() {
+        let (tau, dt) = (0.05, 0.01);
+        let cfg = ThrusterDynamicsConfig::FirstOrder { time_constant: tau };
+        let mut d = ThrusterDynamics::<2>::new(&cfg, dt).unwrap().unwrap();
+        let first = d.step(&SVector::from([40.0, -10.0]));
+        let unit = 1.0 - tau / dt * (1.0 - (-dt / tau).exp());
+        assert_relative_eq!(first[0], 40.0 * unit, epsilon = 1e-12);
+        assert_relative_eq!(first[1], -10.0 * unit, epsilon = 1e-12);
+        assert!(d.output()[0] > 1.0);
+        d.reset();
+        assert_eq!(d.output(), SVector::<f64, 2>::zeros());
+        assert_relative_eq!(
+            d.step(&SVector::from([40.0, -10.0]))[0],
+            40.0 * unit,
+            epsilon = 1e-12
+        );
     }
 
     #[test]

@@ -409,6 +409,38 @@ mod tests {
         Allocation::new(cfg, arr).unwrap()
     }
 
+    /// The names used in scenarios and logs, and the constrained allocator's defaults
+    /// (ε = 1e-9, 100 iterations) when a scenario leaves them out.
+    #[test]
+    fn names_and_defaults() {
+        let names: Vec<&str> = [
+            AllocationConfig::Paper,
+            AllocationConfig::PseudoInverse,
+            AllocationConfig::Weighted,
+            AllocationConfig::constrained(),
+        ]
+        .iter()
+        .map(|c| c.name())
+        .collect();
+        assert_eq!(
+            names,
+            ["paper", "pseudo_inverse", "weighted", "constrained"]
+        );
+        let c: AllocationConfig = serde_json::from_str(r#"{"kind": "constrained"}"#).unwrap();
+        assert_eq!(
+            c,
+            AllocationConfig::Constrained {
+                wrench_weights: vec![],
+                regularization: 1e-9,
+                max_iterations: 100
+            }
+        );
+        assert_eq!(c, AllocationConfig::constrained());
+        assert_eq!(AllocationConfig::default(), AllocationConfig::Paper);
+        assert!(odin(AllocationConfig::Paper).is_paper());
+        assert!(!odin(AllocationConfig::Weighted).is_paper());
+    }
+
     #[test]
     fn every_allocator_delivers_an_attainable_wrench_exactly() {
         let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
@@ -458,6 +490,107 @@ mod tests {
         let mut u = out.u;
         u[5] = 50.0;
         assert!((a.thrusters.b * u - tau).norm() < 1e-5 * tau.norm());
+    }
+
+    /// The pseudo-inverse allocator subtracts the known wrench of a stuck thruster:
+    /// u* = B⁺ (τ − b₅ u₅,stuck).
+    #[test]
+    fn pseudo_inverse_subtracts_the_stuck_wrench() {
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        let mut a = odin(AllocationConfig::PseudoInverse);
+        a.estimate.stuck[5] = true;
+        a.estimate.stuck_thrust[5] = 50.0;
+        let out = a.allocate(&tau, &lo, &hi);
+        let b = a.thrusters.b;
+        let b_pinv = b.transpose() * (b * b.transpose()).try_inverse().unwrap();
+        let expected = b_pinv * (tau - b.column(5) * 50.0);
+        assert!((out.u_star - expected).norm() < 1e-9 * expected.norm());
+        assert!((out.u - expected).norm() < 1e-9 * expected.norm());
+        // the weighted allocator too, with the stuck thruster's column removed: the healthy
+        // seven deliver τ − b₅ · 50 N (ODIN keeps rank 6 without thruster 5)
+        let mut w = odin(AllocationConfig::Weighted);
+        w.estimate.stuck[5] = true;
+        w.estimate.stuck_thrust[5] = 50.0;
+        let out = w.allocate(&tau, &lo, &hi);
+        assert_eq!(out.u[5], 0.0);
+        let mut u = out.u;
+        u[5] = 50.0;
+        assert!(
+            (b * u - tau).norm() < 1e-5 * tau.norm(),
+            "{:?}",
+            b * u - tau
+        );
+        assert!(!out.degraded && out.unattainable.norm() < 1e-5 * tau.norm());
+    }
+
+    /// A thruster counts as lost below an effectiveness of 0.2 (`LOST_EFFECTIVENESS`), not at it.
+    #[test]
+    fn lost_below_the_effectiveness_threshold() {
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        for (e, lost) in [(0.2, false), (0.199, true)] {
+            let mut a = odin(AllocationConfig::Weighted);
+            a.estimate.effectiveness[3] = e;
+            let out = a.allocate(&tau, &lo, &hi);
+            assert_eq!(out.u[3] == 0.0, lost, "effectiveness {e}: {:?}", out.u);
+        }
+    }
+
+    /// The probing signal, by hand: s_j = a_j sin(2π (0.07 + 0.029 j) t + 1.3 j) with
+    /// a_j = fraction · min(|u_min,j|, u_max,j), t = k T at the k-th allocation, projected onto
+    /// the null space of B (healthy: P = I − Bᵀ(BBᵀ + λI)⁻¹B, λ = 1e-7 max diag BBᵀ): the
+    /// commands change, the wrench does not. The paper's allocator ignores it.
+    #[test]
+    fn probing_signal_is_the_projected_sum_of_sinusoids() {
+        let lim = ThrusterLimits::new(
+            SVector::repeat(-150.0),
+            SVector::repeat(200.0),
+            SVector::repeat(-100.0),
+            SVector::repeat(100.0),
+        )
+        .unwrap();
+        let arr = ThrusterArray::new(odin_b(), lim).unwrap();
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-1e3), SVector::repeat(1e3));
+        let b = arr.b;
+        let g = b * b.transpose();
+        let lam = 1e-7 * g.diagonal().max();
+        let pinv = b.transpose()
+            * (g + SMatrix::<f64, 6, 6>::identity() * lam)
+                .try_inverse()
+                .unwrap();
+        let proj = SMatrix::<f64, 8, 8>::identity() - pinv * b;
+        let mut plain = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
+        let mut a = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
+        a.set_excitation(0.1, 0.05);
+        for k in 0..3 {
+            let t = k as f64 * 0.05;
+            let s = SVector::<f64, 8>::from_fn(|j, _| {
+                let f = 0.07 + 0.029 * j as f64;
+                15.0 * (std::f64::consts::TAU * f * t + 1.3 * j as f64).sin()
+            });
+            let out = a.allocate(&tau, &lo, &hi);
+            let base = plain.allocate(&tau, &lo, &hi);
+            let probe = out.u - base.u;
+            assert!(
+                (probe - proj * s).norm() < 1e-9,
+                "k {k}: {probe:?} vs {:?}",
+                proj * s
+            );
+            assert!(probe.norm() > 1.0);
+            // no wrench, up to the ridge λ of the weighted pseudo-inverse
+            let w = (b * probe).norm();
+            assert!(w < 1e-5 * s.norm(), "the probe adds a wrench {w:e}");
+            assert!(!out.degraded);
+        }
+        let mut p = Allocation::new(AllocationConfig::Paper, arr).unwrap();
+        p.set_excitation(0.1, 0.05);
+        let out = p.allocate(&tau, &lo, &hi);
+        assert!(
+            (out.u - b.transpose() * (b * b.transpose()).try_inverse().unwrap() * tau).norm()
+                < 1e-9
+        );
     }
 
     #[test]
