@@ -223,7 +223,7 @@ PIPELINES = st.sampled_from([
 PROPERTY_EXAMPLES = int(os.environ.get("AUVFTC_PROPERTY_EXAMPLES", "120"))
 
 
-@settings(max_examples=PROPERTY_EXAMPLES, deadline=None,
+@settings(max_examples=PROPERTY_EXAMPLES, deadline=None, derandomize=bool(os.environ.get("CI")),
           suppress_health_check=[HealthCheck.too_slow])
 @given(dt=st.sampled_from([0.005, 0.01, 0.02]), t_final=st.floats(2.0, 4.0),
        mass_scale=st.floats(0.8, 1.25), unc=st.floats(0.5, 1.0),
@@ -259,7 +259,9 @@ def test_physical_random_scenarios_simulate_and_keep_their_invariants(
         assert r.status == "diverged", r.status
         info = r.status_info
         assert info["quantity"] and info["kind"] in ("physical", "numerical"), info
-        assert 0.0 < info["t"] <= t_final + dt and n <= n_steps
+        # (t = 0 happens: the paper's form, started outside a small region, overflows on its
+        # first step, e.g. 0.5 m off with eps1 = 0.0625 m: u_cmd = 6e9 N, "numerical")
+        assert 0.0 <= info["t"] <= t_final + dt and n <= n_steps
     for name, a in r.arrays.items():
         assert np.all(np.isfinite(a)), name
     u = r.u_applied
@@ -270,8 +272,11 @@ def test_physical_random_scenarios_simulate_and_keep_their_invariants(
     du = np.diff(np.vstack([np.zeros(8), u]), axis=0)[:, free]
     assert np.all(du <= np.array(sc.thrusters.rate_max)[free] * dt * (1 + 1e-9) + 1e-9)
     assert np.all(du >= np.array(sc.thrusters.rate_min)[free] * dt * (1 + 1e-9) - 1e-9)
-    assert s["max_abs_u_applied"] == np.abs(u).max()
-    assert s["max_abs_u_cmd"] == np.abs(r.u_cmd).max()
+    def top(a: np.ndarray) -> float:  # a run stopped at t = 0 logs nothing
+        return float(np.abs(a).max()) if a.size else 0.0
+
+    assert s["max_abs_u_applied"] == top(u)
+    assert s["max_abs_u_cmd"] == top(r.u_cmd)
     assert s["energy_abs32"] == pytest.approx(np.sum(np.abs(u) ** 1.5) * dt, rel=1e-9)
     after = r.t >= sc.t_transient - 1e-9
     inside = np.all(np.abs(r.z1) <= np.array(sc.controller.region), axis=1) if len(

@@ -564,15 +564,20 @@ mod tests {
         let mut plain = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
         let mut a = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
         a.set_excitation(0.1, 0.05);
-        for k in 0..3 {
+        for k in 0..4 {
+            // 0.25 + 0.05 j Hz from zero at t = 0 (a wide window: the whole probe is added)
             let t = k as f64 * 0.05;
             let s = SVector::<f64, 8>::from_fn(|j, _| {
-                let f = 0.07 + 0.029 * j as f64;
-                15.0 * (std::f64::consts::TAU * f * t + 1.3 * j as f64).sin()
+                let f = 0.25 + 0.05 * j as f64;
+                15.0 * (std::f64::consts::TAU * f * t).sin()
             });
             let out = a.allocate(&tau, &lo, &hi);
             let base = plain.allocate(&tau, &lo, &hi);
             let probe = out.u - base.u;
+            if k == 0 {
+                assert!(probe.norm() < 1e-12, "the probe starts at zero: {probe:?}");
+                continue;
+            }
             assert!(
                 (probe - proj * s).norm() < 1e-9,
                 "k {k}: {probe:?} vs {:?}",
