@@ -225,6 +225,27 @@ pub fn J_all(
     ))
 }
 
+/// R_zyx = R_z(ψ) R_y(θ) R_x(φ), composed from the elementary rotations typed out (Fossen
+/// 2011, §2.2): the tests' independent rotation.
+#[cfg(test)]
+pub(crate) fn rotation_by_hand(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
+    let (s, c) = (f64::sin, f64::cos);
+    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, c(phi), -s(phi), 0.0, s(phi), c(phi));
+    let ry = Matrix3::new(
+        c(theta),
+        0.0,
+        s(theta),
+        0.0,
+        1.0,
+        0.0,
+        -s(theta),
+        0.0,
+        c(theta),
+    );
+    let rz = Matrix3::new(c(psi), -s(psi), 0.0, s(psi), c(psi), 0.0, 0.0, 0.0, 1.0);
+    rz * ry * rx
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -284,20 +305,7 @@ mod tests {
     fn rotation_and_t_by_hand() {
         let (s, c) = (f64::sin, f64::cos);
         for (phi, theta, psi) in [(0.3, -0.4, 1.2), (-2.5, 1.1, -0.6), (0.0, 0.0, 2.0)] {
-            let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, c(phi), -s(phi), 0.0, s(phi), c(phi));
-            let ry = Matrix3::new(
-                c(theta),
-                0.0,
-                s(theta),
-                0.0,
-                1.0,
-                0.0,
-                -s(theta),
-                0.0,
-                c(theta),
-            );
-            let rz = Matrix3::new(c(psi), -s(psi), 0.0, s(psi), c(psi), 0.0, 0.0, 0.0, 1.0);
-            let r = rz * ry * rx;
+            let r = rotation_by_hand(phi, theta, psi);
             assert_relative_eq!(Rzyx(phi, theta, psi), r, epsilon = 1e-14);
             let t = Matrix3::new(
                 1.0,

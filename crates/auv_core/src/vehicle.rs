@@ -595,24 +595,7 @@ mod tests {
         );
     }
 
-    /// R_zyx = R_z(ψ) R_y(θ) R_x(φ), composed from the elementary rotations (Fossen 2011, §2.2).
-    fn rotation_by_hand(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
-        let (s, c) = (f64::sin, f64::cos);
-        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, c(phi), -s(phi), 0.0, s(phi), c(phi));
-        let ry = Matrix3::new(
-            c(theta),
-            0.0,
-            s(theta),
-            0.0,
-            1.0,
-            0.0,
-            -s(theta),
-            0.0,
-            c(theta),
-        );
-        let rz = Matrix3::new(c(psi), -s(psi), 0.0, s(psi), c(psi), 0.0, 0.0, 0.0, 1.0);
-        rz * ry * rx
-    }
+    use crate::kinematics::rotation_by_hand;
 
     /// A vehicle that drifts with a uniform current without rotating (ν₁ = ν_c = Rᵀ v_c,
     /// ν₂ = 0) feels no drag, no added-mass force and no Coriolis force (C_RB(ν)ν = 0 for

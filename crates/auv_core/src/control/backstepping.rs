@@ -687,19 +687,26 @@ mod tests {
         c: &mut Backstepping<N, M, V>,
         x: &Fixed<N, M>,
     ) -> ControlOutput<N, M> {
+        let mut alloc = Allocation::new(AllocationConfig::Paper, c.thrusters.clone()).unwrap();
+        one_step_with(c, x, &mut alloc)
+    }
+
+    /// [`one_step`] through the allocator `alloc`.
+    fn one_step_with<const N: usize, const M: usize, V: Vehicle<N>>(
+        c: &mut Backstepping<N, M, V>,
+        x: &Fixed<N, M>,
+        alloc: &mut Allocation<N, M>,
+    ) -> ControlOutput<N, M> {
         c.reset(&x.eta_d);
         c.reference.restart(x.eta_r, x.eta_r_dot);
         c.rho_hat = x.rho;
-        let mut alloc = Allocation::new(AllocationConfig::Paper, c.thrusters.clone()).unwrap();
         let mut out = ControlOutput::default();
         let desired = Desired {
             eta: x.eta_d,
             ..Default::default()
         };
-        c.step(
-            0.0, &x.eta, &x.nu, &desired, &x.u_prev, &mut alloc, &mut out,
-        )
-        .unwrap();
+        c.step(0.0, &x.eta, &x.nu, &desired, &x.u_prev, alloc, &mut out)
+            .unwrap();
         out
     }
 
@@ -826,18 +833,7 @@ mod tests {
         let e = closed_form(&c, &x);
         let mut alloc =
             Allocation::new(AllocationConfig::PseudoInverse, c.thrusters.clone()).unwrap();
-        c.reset(&x.eta_d);
-        c.reference.restart(x.eta_r, x.eta_r_dot);
-        c.rho_hat = x.rho;
-        let mut out = ControlOutput::default();
-        let desired = Desired {
-            eta: x.eta_d,
-            ..Default::default()
-        };
-        c.step(
-            0.0, &x.eta, &x.nu, &desired, &x.u_prev, &mut alloc, &mut out,
-        )
-        .unwrap();
+        let out = one_step_with(&mut c, &x, &mut alloc);
         assert!(!out.degraded);
         assert_close("tau", &out.tau, &e.tau, 1e-6);
         assert_close("u", &out.u, &e.u, 1e-6);
@@ -848,13 +844,7 @@ mod tests {
         let mut c = odin_controller(12.0, 40.0);
         let mut alloc =
             Allocation::new(AllocationConfig::PseudoInverse, c.thrusters.clone()).unwrap();
-        c.reset(&x.eta_d);
-        c.reference.restart(x.eta_r, x.eta_r_dot);
-        c.rho_hat = x.rho;
-        c.step(
-            0.0, &x.eta, &x.nu, &desired, &x.u_prev, &mut alloc, &mut out,
-        )
-        .unwrap();
+        let out = one_step_with(&mut c, &x, &mut alloc);
         assert!(out.degraded && out.unattainable.norm() > 1.0);
         assert_close("tau", &out.tau, &e.tau, 1e-6);
         let shift = c.nominal.J(&x.eta).unwrap()
