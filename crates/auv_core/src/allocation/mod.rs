@@ -589,13 +589,43 @@ mod tests {
             assert!(w < 1e-5 * s.norm(), "the probe adds a wrench {w:e}");
             assert!(!out.degraded);
         }
+        // the paper's allocator ignores the probe (at every step: the probe is 0 at t = 0)
         let mut p = Allocation::new(AllocationConfig::Paper, arr).unwrap();
         p.set_excitation(0.1, 0.05);
-        let out = p.allocate(&tau, &lo, &hi);
-        assert!(
-            (out.u - b.transpose() * (b * b.transpose()).try_inverse().unwrap() * tau).norm()
-                < 1e-9
-        );
+        let b_pinv = b.transpose() * (b * b.transpose()).try_inverse().unwrap();
+        for _ in 0..5 {
+            let out = p.allocate(&tau, &lo, &hi);
+            assert!((out.u - b_pinv * tau).norm() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn the_probe_follows_the_estimate_and_leaves_a_lost_thruster_alone() {
+        // the projector is rebuilt with B_eff: once thruster 2 is believed lost, the probe
+        // neither commands it nor makes a wrench with the others
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        let (lo, hi) = (SVector::repeat(-1e3), SVector::repeat(1e3));
+        let mut plain = odin(AllocationConfig::Weighted);
+        let mut a = odin(AllocationConfig::Weighted);
+        a.set_excitation(0.1, 0.05);
+        plain.allocate(&tau, &lo, &hi);
+        a.allocate(&tau, &lo, &hi);
+        for al in [&mut plain, &mut a] {
+            al.estimate.effectiveness[2] = 0.0;
+        }
+        let mut b_eff = a.thrusters.b;
+        b_eff.column_mut(2).fill(0.0);
+        let mut largest = 0.0f64;
+        for _ in 0..20 {
+            let probe = a.allocate(&tau, &lo, &hi).u - plain.allocate(&tau, &lo, &hi).u;
+            assert!(
+                probe[2].abs() < 1e-12,
+                "the lost thruster is probed: {probe:?}"
+            );
+            assert!((b_eff * probe).norm() < 1e-4, "a wrench: {}", b_eff * probe);
+            largest = largest.max(probe.norm());
+        }
+        assert!(largest > 1.0, "no probe: {largest}");
     }
 
     #[test]
