@@ -600,6 +600,41 @@ mod tests {
     }
 
     #[test]
+    fn a_thruster_the_probe_cannot_move_decides_whether_the_probe_is_used() {
+        // pseudo-inverse: u* = B⁺τ still uses thruster 2, which the probe leaves alone once
+        // it is believed lost. Inside its window the probe is added (no wrench); outside it
+        // no share of the probe helps, so none is used and u is u* clipped.
+        let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
+        for inside in [true, false] {
+            let mut plain = odin(AllocationConfig::PseudoInverse);
+            let mut a = odin(AllocationConfig::PseudoInverse);
+            a.set_excitation(0.1, 0.05);
+            for al in [&mut plain, &mut a] {
+                al.estimate.effectiveness[2] = 0.0;
+            }
+            let (mut lo, mut hi) = (SVector::repeat(-1e3), SVector::repeat(1e3));
+            if !inside {
+                (lo[2], hi[2]) = (-500.0, -500.0);
+            }
+            let mut largest = 0.0f64;
+            for _ in 0..10 {
+                let (o, q) = (a.allocate(&tau, &lo, &hi), plain.allocate(&tau, &lo, &hi));
+                let d = o.u - q.u;
+                assert!(
+                    (a.thrusters.b * d).norm() < 1e-4,
+                    "inside {inside}: a wrench"
+                );
+                largest = largest.max(d.norm());
+            }
+            if inside {
+                assert!(largest > 1.0, "the probe is not used: {largest}");
+            } else {
+                assert!(largest < 1e-12, "the probe is used: {largest}");
+            }
+        }
+    }
+
+    #[test]
     fn the_probe_follows_the_estimate_and_leaves_a_lost_thruster_alone() {
         // the projector is rebuilt with B_eff: once thruster 2 is believed lost, the probe
         // neither commands it nor makes a wrench with the others
