@@ -11,14 +11,6 @@ import auvftc
 from auvftc import oracle as ref
 
 
-def ref_plant(vehicle: Any) -> Any:
-    """The reference plant of a package vehicle, built from the core's values (for vehicles
-    the oracle has no preset of; paper scenarios use :func:`ref_paper_vehicle`)."""
-    d = vehicle.to_dict()
-    kind = d.pop("kind")
-    return ref.Fossen6(d) if kind == "fossen6" else ref.Yaw1(d)
-
-
 def ref_paper_vehicle(sc: Any) -> Any:
     """The oracle's OWN plant for a paper scenario (not the core's preset): ODIN
     (``oracle.odin()``) for the 6-DOF runs, Beaver 2 (``oracle.beaver2()``) scaled by
@@ -35,11 +27,6 @@ def ref_paper_thrusters(sc: Any) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
     if sc.vehicle.KIND == "fossen6":
         return ref.odin_B(), ref.odin_limits()
     return ref.beaver2_B(), ref.beaver2_limits()
-
-
-def ref_limits(th: auvftc.Thrusters) -> Dict[str, np.ndarray]:
-    return {k: np.asarray(getattr(th, k), dtype=float)
-            for k in ("u_min", "u_max", "rate_min", "rate_max")}
 
 
 def ref_settings(ctrl: auvftc.Backstepping) -> Dict[str, Any]:

@@ -131,30 +131,25 @@ PIPELINES = (("paper", "none"), ("constrained", "none"), ("constrained", "oracle
 def bench_pipelines(sc: Scenario, repeats: int) -> dict[str, float]:
     """(b') closed-loop steps/s per allocation + estimation configuration (robust guidance for
     all but the paper's), 1000 s runs without log, one core."""
-    out: dict[str, float] = {}
-    for alloc, est in PIPELINES:
-        s = sc if alloc == "paper" else sc.robust().replace(allocation=alloc,
-                                                             fault_estimation=est)
-        js = s.replace(t_final=max(sc.t_final, 1000.0)).to_json()
-        t, res = _median_time(lambda js=js: _core.simulate(js, False), repeats)
-        out[f"{alloc}+{est}"] = int(res[0]["steps"]) / t
-    # the same with the BlueROV2's identified third-order thruster dynamics on every thruster
-    from .scenario import ThrusterDynamics
+    from .scenario import FaultEstimation, ThrusterDynamics
 
+    def steps_per_s(s: Scenario) -> float:
+        js = s.replace(t_final=max(sc.t_final, 1000.0)).to_json()
+        t, res = _median_time(lambda: _core.simulate(js, False), repeats)
+        return int(res[0]["steps"]) / t
+
+    out = {f"{alloc}+{est}": steps_per_s(
+        sc if alloc == "paper" else sc.robust().replace(allocation=alloc, fault_estimation=est))
+        for alloc, est in PIPELINES}
+    # the same with the BlueROV2's identified third-order thruster dynamics on every thruster
     dyn = ThrusterDynamics(kind="transfer_function", den=(1.0, 89.0, 9258.0, 108700.0),
                            num=(6136.0, 108700.0))
-    s = sc.robust().replace(thrusters=sc.thrusters.replace(dynamics=dyn))
-    js = s.replace(t_final=max(sc.t_final, 1000.0)).to_json()
-    t, res = _median_time(lambda js=js: _core.simulate(js, False), repeats)
-    out["constrained+thruster_feedback+3rd-order thruster dynamics"] = int(res[0]["steps"]) / t
+    out["constrained+thruster_feedback+3rd-order thruster dynamics"] = steps_per_s(
+        sc.robust().replace(thrusters=sc.thrusters.replace(dynamics=dyn)))
     # motion estimation with its null-space probe (5 % of the limits) on
-    from .scenario import FaultEstimation
-
-    s = sc.robust().replace(allocation="constrained",
-                            fault_estimation=FaultEstimation(kind="motion", excitation=0.05))
-    js = s.replace(t_final=max(sc.t_final, 1000.0)).to_json()
-    t, res = _median_time(lambda js=js: _core.simulate(js, False), repeats)
-    out["constrained+motion+probe"] = int(res[0]["steps"]) / t
+    out["constrained+motion+probe"] = steps_per_s(sc.robust().replace(
+        allocation="constrained",
+        fault_estimation=FaultEstimation(kind="motion", excitation=0.05)))
     return out
 
 

@@ -20,7 +20,7 @@ import sys
 import textwrap
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Union
+from typing import TYPE_CHECKING, Any, Callable, Union
 
 import numpy as np
 
@@ -241,10 +241,12 @@ def _draw_band(ax: Any, eps: float, t_transient: float, label: bool = False) -> 
                label=f"t_transient = {t_transient:g} s" if label else None)
 
 
-def figure_z1(result: Result) -> Figure:
-    """(b) z1 = eta - eta_R per DOF (m, rad) with the region +-eps1 shaded and a vertical
-    line at t_transient (10 s), after which the paper's tables measure max |z1|; beside it
-    (dashed) e = eta - eta_d, the error a user of the vehicle sees (angles wrapped)."""
+def _error_panels(result: Result, symbol: str,
+                  draw: Callable[[Any, int, np.ndarray, int, float], None]
+                  ) -> tuple[Figure, list]:
+    """One panel per DOF with the region +-eps shaded, the t_transient and fault-onset marks
+    and the stop marker; `draw(ax, i, t, stride, eps_i)` adds the curves; `symbol` labels the
+    y axes. Returns the figure and its panels."""
     n = result.scenario.n_dof
     fig = _figure((9.0, 6.4) if n == 6 else (7.0, 3.6))
     axes = _z1_axes(fig, n)
@@ -255,19 +257,29 @@ def figure_z1(result: Result) -> Figure:
     for i, ax in enumerate(axes):
         _draw_band(ax, float(eps[i]), _t_transient(result), label=i == 0)
         _time_marks(ax, result, label=i == 0, transient=False)
+        draw(ax, i, t, s, float(eps[i]))
+        _stop_marker(ax, result)
+        ax.set_ylabel(f"{symbol} {names[i]} ({_UNITS[names[i]]})", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    return fig, axes
+
+
+def figure_z1(result: Result) -> Figure:
+    """(b) z1 = eta - eta_R per DOF (m, rad) with the region +-eps1 shaded and a vertical
+    line at t_transient (10 s), after which the paper's tables measure max |z1|; beside it
+    (dashed) e = eta - eta_d, the error a user of the vehicle sees (angles wrapped)."""
+    def draw(ax: Any, i: int, t: np.ndarray, s: int, eps: float) -> None:
         ax.plot(t[::s], result.z1[::s, i], "C0", lw=1.0, label="$z_1 = \\eta - \\eta_R$")
         if "e" in result.arrays:
             ax.plot(t[::s], result.e[::s, i], "C1", lw=0.8, ls="--",
                     label="$e = \\eta - \\eta_d$")
-            lim = 4.0 * float(eps[i])
-            if np.nanmax(np.abs(result.e[:, i])) > lim:
-                ax.set_ylim(-lim, lim)
-        _stop_marker(ax, result)
-        ax.set_ylabel(f"$z_1$ {names[i]} ({_UNITS[names[i]]})", fontsize=8)
-        ax.grid(alpha=0.3)
-        ax.tick_params(labelsize=7)
-    return _finish_dof_figure(fig, axes, result, "tracking errors $z_1$ and $e$, region "
-                              "$\\pm\\varepsilon_1$ shaded")
+            if np.nanmax(np.abs(result.e[:, i])) > 4.0 * eps:
+                ax.set_ylim(-4.0 * eps, 4.0 * eps)
+
+    fig, axes = _error_panels(result, "$z_1$", draw)
+    return _finish_dof_figure(fig, axes, result, "tracking errors $z_1$ and $e$, "
+                              "region $\\pm\\varepsilon_1$ shaded")
 
 
 def _finish_dof_figure(fig: Figure, axes: list, result: Result, what: str) -> Figure:
@@ -426,22 +438,12 @@ def figure_state(result: Result) -> Figure:
 def figure_error(result: Result) -> Figure:
     """e = eta - eta_d per DOF (m, rad; angles wrapped): the error a user of the vehicle sees,
     with the region +-eps shaded and the t_transient and fault-onset marks."""
-    n = result.scenario.n_dof
-    fig = _figure((9.0, 6.4) if n == 6 else (7.0, 3.6))
-    axes = _z1_axes(fig, n)
-    t = result.t
-    s = _stride(len(t))
-    eps = _region(result)
     e = _wrapped_error(result)
-    names = result.dof_names
-    for i, ax in enumerate(axes):
-        _draw_band(ax, float(eps[i]), _t_transient(result), label=i == 0)
-        _time_marks(ax, result, label=i == 0, transient=False)
+
+    def draw(ax: Any, i: int, t: np.ndarray, s: int, eps: float) -> None:
         ax.plot(t[::s], e[::s, i], "C1", lw=1.0, label="$e = \\eta - \\eta_d$")
-        _stop_marker(ax, result)
-        ax.set_ylabel(f"$e$ {names[i]} ({_UNITS[names[i]]})", fontsize=8)
-        ax.grid(alpha=0.3)
-        ax.tick_params(labelsize=7)
+
+    fig, axes = _error_panels(result, "$e$", draw)
     return _finish_dof_figure(fig, axes, result, "error to the desired path "
                               "$e = \\eta - \\eta_d$, region shaded")
 
