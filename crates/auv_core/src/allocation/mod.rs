@@ -43,6 +43,8 @@ pub const RANK_RIDGE: f64 = 1e-7;
 pub const PROBE_F0: f64 = 0.25;
 /// Frequency step between thrusters of the probing signal (Hz).
 pub const PROBE_DF: f64 = 0.05;
+/// Time constant (s) of each thruster's load |u*ⱼ| low-pass, which the probe tops up.
+pub const PROBE_LOAD_WINDOW: f64 = 2.0;
 
 fn default_regularization() -> f64 {
     1e-9
@@ -151,6 +153,9 @@ pub struct Allocation<const N: usize, const M: usize> {
     built_for: SVector<f64, M>,
     /// Probing signal: amplitude per thruster (N), 0 for none.
     excitation: SVector<f64, M>,
+    /// Low-pass of each thruster's demanded thrust |u*ⱼ| (N), and its rate per step.
+    load: SVector<f64, M>,
+    load_rate: f64,
     /// Projector onto the null space of B_eff, lost thrusters' rows zeroed.
     null_proj: SMatrix<f64, M, M>,
     dt: f64,
@@ -227,6 +232,8 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             wls,
             built_for: SVector::repeat(f64::NAN),
             excitation: SVector::zeros(),
+            load: SVector::zeros(),
+            load_rate: 1.0,
             null_proj: SMatrix::zeros(),
             dt: 1.0,
             step: 0,
@@ -237,16 +244,20 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
         Ok(a)
     }
 
-    /// Add a probing signal of `fraction` × each thruster's limit to every allocation: a sum
-    /// of sinusoids at distinct low frequencies ([`PROBE_F0`] + i [`PROBE_DF`] Hz for thruster
-    /// i, slow enough to use a small part of the thrusters' rate limits) projected onto
-    /// the null space of the healthy thrusters' B_eff, so that it produces no wrench while every
-    /// thruster is as believed, and excites the fault estimator. Ignored by `paper`. `dt` is the
-    /// control interval (s).
+    /// Add a probing signal of up to `fraction` × each thruster's limit to every allocation:
+    /// a sum of sinusoids at distinct low frequencies ([`PROBE_F0`] + i [`PROBE_DF`] Hz for
+    /// thruster i, slow enough to use a small part of the thrusters' rate limits) projected
+    /// onto the null space of the healthy thrusters' B_eff, so that it produces no wrench while
+    /// every thruster is as believed, and excites the fault estimator. Thruster i's sinusoid
+    /// tops up its load: its amplitude is the full one less the low-pass
+    /// ([`PROBE_LOAD_WINDOW`]) of its demanded thrust |u*ᵢ|, and 0 once the load exceeds it. A
+    /// loaded thruster's loss is seen in its own thrust; a lightly loaded one's is not, without
+    /// the probe. Ignored by `paper`. `dt` is the control interval (s).
     pub fn set_excitation(&mut self, fraction: f64, dt: f64) {
         let lim = &self.thrusters.limits;
         self.excitation = SVector::from_fn(|j, _| fraction * lim.u_min[j].abs().min(lim.u_max[j]));
         self.dt = dt;
+        self.load_rate = (dt / PROBE_LOAD_WINDOW).min(1.0);
         self.built_for = SVector::repeat(f64::NAN);
         self.refresh();
     }
@@ -256,7 +267,8 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
         let t = self.step as f64 * self.dt;
         let s = SVector::<f64, M>::from_fn(|j, _| {
             let f = PROBE_F0 + PROBE_DF * j as f64;
-            self.excitation[j] * (std::f64::consts::TAU * f * t).sin()
+            let a = (self.excitation[j] - self.load[j]).max(0.0);
+            a * (std::f64::consts::TAU * f * t).sin()
         });
         self.null_proj * s
     }
@@ -379,6 +391,7 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
                 }
                 u = clip(&(u_star + p * self.sigma));
             }
+            self.load += (u_star.abs() - self.load) * self.load_rate;
             self.step += 1;
         }
         let delivered = if self.is_paper() {
@@ -564,15 +577,19 @@ mod tests {
         let mut plain = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
         let mut a = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
         a.set_excitation(0.1, 0.05);
+        // each thruster's load: the low-pass (2 s, 0.05 s steps) of its demanded |u*ⱼ|
+        let mut load = SVector::<f64, 8>::zeros();
         for k in 0..4 {
-            // 0.25 + 0.05 j Hz from zero at t = 0 (a wide window: the whole probe is added)
+            // 0.25 + 0.05 j Hz from zero at t = 0, amplitude 15 N (10 % of the smaller
+            // limit) less the load (a wide window: the whole probe is added)
             let t = k as f64 * 0.05;
             let s = SVector::<f64, 8>::from_fn(|j, _| {
                 let f = 0.25 + 0.05 * j as f64;
-                15.0 * (std::f64::consts::TAU * f * t).sin()
+                (15.0 - load[j]).max(0.0) * (std::f64::consts::TAU * f * t).sin()
             });
             let out = a.allocate(&tau, &lo, &hi);
             let base = plain.allocate(&tau, &lo, &hi);
+            load += (base.u_star.abs() - load) * (0.05 / 2.0);
             let probe = out.u - base.u;
             if k == 0 {
                 assert!(probe.norm() < 1e-12, "the probe starts at zero: {probe:?}");
@@ -600,6 +617,55 @@ mod tests {
     }
 
     #[test]
+    fn the_probe_tops_up_a_lightly_loaded_thruster_and_leaves_a_loaded_one() {
+        // a demand that loads the horizontal thrusters (1-4) with about 35 N each and leaves
+        // the vertical ones (5-8) idle: once the load has settled, the horizontal sinusoids
+        // are gone (load ≥ 20 N, the full amplitude) and the vertical ones are whole
+        let tau = SVector::<f64, 6>::from_column_slice(&[100.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let (lo, hi) = (SVector::repeat(-1e3), SVector::repeat(1e3));
+        let mut plain = odin(AllocationConfig::Weighted);
+        let mut a = odin(AllocationConfig::Weighted);
+        a.set_excitation(0.1, 0.05);
+        let b = a.thrusters.b;
+        let ustar = plain.allocate(&tau, &lo, &hi).u_star;
+        assert!(ustar.rows(0, 4).abs().min() > 30.0 && ustar.rows(4, 4).abs().max() < 1e-9);
+        // the projector of healthy ODIN, as in the test above
+        let g = b * b.transpose();
+        let lam = 1e-7 * g.diagonal().max();
+        let pinv = b.transpose()
+            * (g + SMatrix::<f64, 6, 6>::identity() * lam)
+                .try_inverse()
+                .unwrap();
+        let proj = SMatrix::<f64, 8, 8>::identity() - pinv * b;
+        let mut largest = 0.0f64;
+        for k in 0..2000 {
+            let d = a.allocate(&tau, &lo, &hi).u - plain.allocate(&tau, &lo, &hi).u;
+            if k < 1000 {
+                continue; // the load settles (40 s against its 2 s time constant)
+            }
+            let t = k as f64 * 0.05;
+            let s = SVector::<f64, 8>::from_fn(|j, _| {
+                let f = 0.25 + 0.05 * j as f64;
+                if j < 4 {
+                    0.0
+                } else {
+                    20.0 * (std::f64::consts::TAU * f * t).sin()
+                }
+            });
+            assert!(
+                (d - proj * s).norm() < 1e-6,
+                "k {k}: {d:?} vs {:?}",
+                proj * s
+            );
+            largest = largest.max(d.rows(4, 4).norm());
+        }
+        assert!(
+            largest > 5.0,
+            "the idle thrusters are not probed: {largest}"
+        );
+    }
+
+    #[test]
     fn a_thruster_the_probe_cannot_move_decides_whether_the_probe_is_used() {
         // pseudo-inverse: u* = B⁺τ still uses thruster 2, which the probe leaves alone once
         // it is believed lost. Inside its window the probe is added (no wrench); outside it
@@ -617,7 +683,7 @@ mod tests {
                 (lo[2], hi[2]) = (-500.0, -500.0);
             }
             let mut largest = 0.0f64;
-            for _ in 0..10 {
+            for _ in 0..20 {
                 let (o, q) = (a.allocate(&tau, &lo, &hi), plain.allocate(&tau, &lo, &hi));
                 let d = o.u - q.u;
                 assert!(

@@ -52,7 +52,7 @@ fn default_bias_window() -> f64 {
     20.0
 }
 fn default_excitation() -> f64 {
-    0.0
+    0.1
 }
 
 /// Which fault estimator feeds the allocator, and its settings.
@@ -86,7 +86,8 @@ pub enum FaultEstimationConfig {
         #[serde(default = "default_bias_window")]
         bias_window: f64,
         /// Amplitude of the null-space probing signal, as a fraction of each thruster's limit
-        /// (0, the default: none; see `docs/ftc.md` for what it did in our tests).
+        /// (default 0.1; 0: none). Each thruster's share tops up its load (see
+        /// [`crate::allocation::Allocation::set_excitation`] and `docs/ftc.md`).
         #[serde(default = "default_excitation")]
         excitation: f64,
     },

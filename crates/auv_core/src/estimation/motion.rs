@@ -33,14 +33,19 @@
 //! independently, which a law-driven allocation does not do: that earlier design flagged
 //! healthy thrusters in every run). A thruster is isolated when its hypothesis explains most
 //! of the residual energy (≥ [`ISOLATE_SHARE`]), clearly more than any other (≥
-//! [`ISOLATE_MARGIN`] ×), with a loss above 0.5, for [`PERSIST`] s. While a hypothesis is
+//! [`ISOLATE_MARGIN`] ×), or a smaller share ([`CLEAR_SHARE`]) but far more than any other
+//! ([`CLEAR_MARGIN`] ×: a small fault under a large model error), with a loss above 0.5, for
+//! [`PERSIST`] s. While a hypothesis is
 //! suspicious the scale, the current and the bias are not adapted, so that they do not absorb
 //! the fault's signature first. The thruster is then latched (effectiveness 1 − kᵢ; a partial
 //! loss stays under test and can deepen; a lost one starts as delivering nothing, what it still
 //! delivers is then tracked, and over 10 % of its limit it counts as stuck; the bias keeps no
 //! component along a latched thruster's column),
 //! the hypotheses restart after a refractory period ([`REFRACTORY`]), and a second fault is
-//! isolated the same way on top of the first. Losses below 0.5 are left to the law's adaptive
+//! isolated the same way on top of the first. Within the refractory period, from
+//! [`DEEPEN_DELAY`] s on, the thruster just latched with a partial loss can be isolated again,
+//! deeper, at a lower share ([`DEEPEN_SHARE`]): a total failure is often first isolated as a
+//! partial loss, while the window still holds samples from before the onset. Losses below 0.5 are left to the law's adaptive
 //! bounds (the paper's regime).
 //!
 //! Beside the bank, a fast test ([`FAST_RATIO`], [`FAST_COS2`], [`FAST_PERSIST`]) isolates a
@@ -61,6 +66,20 @@ use nalgebra::{Matrix4, SMatrix, SVector, Vector3, Vector4};
 
 /// Share of the residual energy a hypothesis must explain to isolate its thruster.
 pub const ISOLATE_SHARE: f64 = 0.5;
+/// Time (s) after an isolation before a thruster latched with a partial loss can be
+/// isolated again with a deeper one, inside the refractory period. A total failure is often
+/// first seen as a partial loss: the window then still mixes samples from before the onset.
+pub const DEEPEN_DELAY: f64 = 0.5;
+/// Share of the residual energy that isolates a deeper loss of a thruster already latched
+/// with a partial one (the thruster is known; only the depth is in question).
+pub const DEEPEN_SHARE: f64 = 0.3;
+/// A hypothesis that explains at least [`CLEAR_SHARE`] of the residual energy and
+/// [`CLEAR_MARGIN`] × more than any other also isolates its thruster: a small fault (a vertical
+/// thruster carrying a few newtons, seen through the probe) leaves most of the residual to the
+/// model error, but no other thruster's column explains it.
+pub const CLEAR_SHARE: f64 = 0.3;
+/// See [`CLEAR_SHARE`].
+pub const CLEAR_MARGIN: f64 = 8.0;
 /// Factor by which the best hypothesis must explain more than the second best.
 pub const ISOLATE_MARGIN: f64 = 2.5;
 /// Smallest loss that is isolated (smaller ones are left to the law).
@@ -134,6 +153,8 @@ pub struct MotionEstimator<const N: usize, const M: usize, V: Vehicle<N>> {
     n_prev: Option<SVector<f64, N>>,
     /// No isolation before this time (s): the refractory period after the last one.
     quiet_until: f64,
+    /// No isolation at all before this time (s), not even a deeper one.
+    deepen_from: f64,
     /// What each lost thruster still delivers (N), tracked after isolation.
     track: SVector<f64, M>,
     /// Running mean of |r|² over fault-free intervals, and its forgetting factor.
@@ -190,6 +211,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             fast_sum: 0.0,
             fast_n: 0,
             quiet_until: 0.0,
+            deepen_from: 0.0,
             suspect: false,
             suspect_time: 0.0,
             estimate: FaultEstimate::healthy(),
@@ -358,15 +380,22 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         } else {
             0.0
         };
-        if t1 < self.warmup || t1 < self.quiet_until || M < 2 {
+        if t1 < self.warmup || t1 < self.deepen_from || M < 2 {
             return;
         }
+        // within the refractory period only a thruster latched with a partial loss can be
+        // isolated again, deeper (see [`DEEPEN_DELAY`])
+        let refractory = t1 < self.quiet_until;
         let mut isolate = None;
         for j in 0..M {
-            let cond = j == i
-                && e >= ISOLATE_SHARE * self.s_rr
-                && e >= ISOLATE_MARGIN * second
-                && k >= ISOLATE_LOSS;
+            let share = if self.latched[j] {
+                DEEPEN_SHARE
+            } else {
+                ISOLATE_SHARE
+            };
+            let explains = (e >= share * self.s_rr && e >= ISOLATE_MARGIN * second)
+                || (e >= CLEAR_SHARE * self.s_rr && e >= CLEAR_MARGIN * second);
+            let cond = j == i && (!refractory || self.latched[j]) && explains && k >= ISOLATE_LOSS;
             self.held[j] = if cond { self.held[j] + dt } else { 0.0 };
             if self.held[j] >= PERSIST {
                 isolate = Some(j);
@@ -385,10 +414,10 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             self.estimate.effectiveness[j] = if lost { 0.0 } else { remaining };
             self.estimate.stuck[j] = false;
             self.estimate.stuck_thrust[j] = 0.0;
-            // fresh hypotheses on top of the new belief, after the transient that the
-            // reconfiguration itself causes
+            // fresh hypotheses on top of the new belief; no other thruster is isolated during
+            // the transient that the reconfiguration itself causes
             self.quiet_until = t1 + REFRACTORY;
-            // fresh hypotheses on top of the new belief
+            self.deepen_from = t1 + DEEPEN_DELAY;
             self.hyp = [[0.0; 5]; M];
             self.s_rr = 0.0;
             self.held = [0.0; M];
@@ -465,6 +494,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         self.estimate.stuck[j] = stuck;
         self.estimate.stuck_thrust[j] = self.track[j];
         self.quiet_until = t1 + REFRACTORY;
+        self.deepen_from = t1 + DEEPEN_DELAY;
         self.hyp = [[0.0; 5]; M];
         self.s_rr = 0.0;
         self.held = [0.0; M];
