@@ -84,7 +84,9 @@ impl<const M: usize> ThrusterLimits<M> {
         SVector::from_fn(|i, _| {
             let x = u[i];
             if x.is_nan() {
-                prev[i].clamp(lo[i], hi[i])
+                // (max/min, not clamp: clamp panics when lo > hi, a previous output outside
+                // the amplitude limits by more than one step's rate)
+                prev[i].max(lo[i]).min(hi[i])
             } else {
                 x.max(lo[i]).min(hi[i])
             }
@@ -268,6 +270,15 @@ mod tests {
         assert_eq!(
             lim.saturate(&v([14.0, 2.0, -3.0]), &prev, 0.5),
             v([14.0, 2.0, -0.5])
+        );
+        // a previous output beyond the amplitude limit by more than a step's rate (lo > hi):
+        // a NaN command keeps to the amplitude limit instead of panicking
+        let far = v([30.0, 0.0, 0.5]);
+        let (lo, hi) = lim.window(&far, 0.5);
+        assert!(lo[0] > hi[0]);
+        assert_eq!(
+            lim.saturate(&v([f64::NAN, 0.0, 0.0]), &far, 0.5),
+            v([20.0, 0.0, 0.0])
         );
     }
 
