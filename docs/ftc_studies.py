@@ -55,9 +55,11 @@ def longest_run(mask: np.ndarray) -> int:
     return best
 
 
-#: Estimators of the detection study: name -> fault_estimation (the probe: 10 % of the limits).
+#: Estimators of the detection study: name -> fault_estimation ("motion" probes at 10 % of
+#: the limits by default; the last row turns the probe off).
 DETECTORS = {"thruster_feedback": "thruster_feedback", "motion": "motion",
-             "motion + probe 0.1": auvftc.FaultEstimation(kind="motion", excitation=0.1)}
+             "motion without the probe (excitation=0)":
+                 auvftc.FaultEstimation(kind="motion", excitation=0.0)}
 
 
 def detection(n: int = 200, seed: int = 5):

@@ -191,6 +191,30 @@ def test_motion_isolates_a_large_stuck_step_at_once(case1):
     assert r.summary["z1_recovered"] and r.summary["e_recovered"]
 
 
+def test_motion_probe_reveals_a_lightly_loaded_thruster_and_a_partial_isolation_deepens(case1):
+    """Vertical thruster 8 (index 7) carries a few newtons when it fails. Without the probe
+    (excitation=0) the failure is never seen in 20 s. With the default probe (10 % of the
+    limits, topping up the thruster's load) it is first isolated as a partial loss, while the
+    1 s window still mixes samples from before the onset, and deepened to a total loss
+    0.5-1 s later; no other thruster is flagged and both errors recover."""
+    onset, th = 67.89, 7
+    sc = case1.robust("motion").replace(t_final=onset + 20.0, uncertainty=0.971,
+                                        seed=1455008429)
+    sc = sc.with_fault(th, TotalFailure(onset=onset))
+    off = auvftc.simulate(sc.replace(fault_estimation=FaultEstimation(kind="motion",
+                                                                      excitation=0.0)))
+    assert off.k_hat.max() < 0.3
+    r = auvftc.simulate(sc)
+    k = int(np.searchsorted(r.t, onset))
+    assert r.k_hat[:k].max() < 0.3
+    kh = r.k_hat[k:, th]
+    first, total = np.flatnonzero(kh > 0.3)[0], np.flatnonzero(kh > 0.8)[0]
+    assert first * sc.dt <= 1.0 and kh[first] < 0.8, (first, kh[first])
+    assert 0.5 <= (total - first) * sc.dt <= 1.0, (first, total)
+    assert np.delete(r.k_hat[-1], th).max() < 0.3
+    assert r.summary["z1_recovered"] and r.summary["e_recovered"]
+
+
 def test_ftc_sweep_counts_and_writes_its_table(tmp_path):
     from auvftc.cli import main
     from auvftc.ftc_sweep import KINDS, sweep

@@ -146,10 +146,10 @@ def bench_pipelines(sc: Scenario, repeats: int) -> dict[str, float]:
                            num=(6136.0, 108700.0))
     out["constrained+thruster_feedback+3rd-order thruster dynamics"] = steps_per_s(
         sc.robust().replace(thrusters=sc.thrusters.replace(dynamics=dyn)))
-    # motion estimation with its null-space probe (5 % of the limits) on
-    out["constrained+motion+probe"] = steps_per_s(sc.robust().replace(
+    # "motion" probes at 10 % of the limits by default: the same without the probe
+    out["constrained+motion without probe"] = steps_per_s(sc.robust().replace(
         allocation="constrained",
-        fault_estimation=FaultEstimation(kind="motion", excitation=0.05)))
+        fault_estimation=FaultEstimation(kind="motion", excitation=0.0)))
     return out
 
 

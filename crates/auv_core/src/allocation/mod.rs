@@ -422,6 +422,18 @@ mod tests {
         Allocation::new(cfg, arr).unwrap()
     }
 
+    /// The null-space projector of a healthy B by hand: P = I − Bᵀ(BBᵀ + λI)⁻¹B with
+    /// λ = 1e-7 max diag BBᵀ (the ridge of the weighted pseudo-inverse).
+    fn null_projector(b: &SMatrix<f64, 6, 8>) -> SMatrix<f64, 8, 8> {
+        let g = b * b.transpose();
+        let lam = 1e-7 * g.diagonal().max();
+        let pinv = b.transpose()
+            * (g + SMatrix::<f64, 6, 6>::identity() * lam)
+                .try_inverse()
+                .unwrap();
+        SMatrix::<f64, 8, 8>::identity() - pinv * b
+    }
+
     /// The names used in scenarios and logs, and the constrained allocator's defaults
     /// (ε = 1e-9, 100 iterations) when a scenario leaves them out.
     #[test]
@@ -567,13 +579,7 @@ mod tests {
         let tau = SVector::<f64, 6>::from_column_slice(&[30.0, -20.0, 15.0, 2.0, -3.0, 8.0]);
         let (lo, hi) = (SVector::repeat(-1e3), SVector::repeat(1e3));
         let b = arr.b;
-        let g = b * b.transpose();
-        let lam = 1e-7 * g.diagonal().max();
-        let pinv = b.transpose()
-            * (g + SMatrix::<f64, 6, 6>::identity() * lam)
-                .try_inverse()
-                .unwrap();
-        let proj = SMatrix::<f64, 8, 8>::identity() - pinv * b;
+        let proj = null_projector(&b);
         let mut plain = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
         let mut a = Allocation::new(AllocationConfig::Weighted, arr.clone()).unwrap();
         a.set_excitation(0.1, 0.05);
@@ -629,14 +635,7 @@ mod tests {
         let b = a.thrusters.b;
         let ustar = plain.allocate(&tau, &lo, &hi).u_star;
         assert!(ustar.rows(0, 4).abs().min() > 30.0 && ustar.rows(4, 4).abs().max() < 1e-9);
-        // the projector of healthy ODIN, as in the test above
-        let g = b * b.transpose();
-        let lam = 1e-7 * g.diagonal().max();
-        let pinv = b.transpose()
-            * (g + SMatrix::<f64, 6, 6>::identity() * lam)
-                .try_inverse()
-                .unwrap();
-        let proj = SMatrix::<f64, 8, 8>::identity() - pinv * b;
+        let proj = null_projector(&b);
         let mut largest = 0.0f64;
         for k in 0..2000 {
             let d = a.allocate(&tau, &lo, &hi).u - plain.allocate(&tau, &lo, &hi).u;
