@@ -584,11 +584,12 @@ class FaultEstimation(_Data):
     vehicle's motion alone, the current estimated with the model factor; window (s) of the
     hypotheses' fit, default 1; bias_window (s) of the slow bias, default 20; excitation:
     amplitude of the null-space probing signal as a fraction of the thrust limits, 0..0.5,
-    default 0: 0.25-0.6 Hz sinusoids that move the thrusters and leave the wrench unchanged).
-    None for a setting means the core's default. ``FaultEstimation()`` is the recommended
-    "thruster_feedback" (it needs a measurement of each thruster's thrust, e.g. from its RPM;
-    "motion" needs none: 99.95 % of the ODIN single-fault sweep against 99.6 %, but a
-    divergence on RexROV where feedback has none, see ``docs/ftc.md`` and ``docs/vehicles.md``).
+    default 0.1: 0.25-0.6 Hz sinusoids that move the thrusters and leave the wrench unchanged,
+    each topping up its thruster's load, so that a thruster carrying little shows a failure;
+    0 turns it off). None for a setting means the core's default. ``FaultEstimation()`` is
+    the recommended "thruster_feedback" (it needs a measurement of each thruster's thrust,
+    e.g. from its RPM; "motion" needs none: 100 % of the ODIN single-fault sweep against
+    99.6 %; see ``docs/ftc.md`` and ``docs/vehicles.md`` for RexROV).
     """
 
     kind: str = field(default_factory=lambda: _pipeline("robust", "fault_estimation")["kind"])
