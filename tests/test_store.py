@@ -5,6 +5,7 @@ a store made with other arguments is refused; memory stays bounded with ``load=F
 
 from __future__ import annotations
 
+import io
 import os
 import signal
 import subprocess
@@ -66,13 +67,25 @@ def test_a_store_gives_the_in_memory_result_and_resumes_after_ctrl_c(tmp_path):
     res = monte_carlo(sc, DISPERSIONS, **{**kw, "progress": lambda d, t: seen.append(d)},
                       store=store, chunk_size=4)
     # the resumed call started from the shards kept, and ran only the others
-    assert seen[0] == sum(c for _, c in done) and seen[-1] == 30
+    kept = sum(c for _, c in done)
+    assert seen[0] == kept and seen[-1] == 30
     assert_identical(ref, res)
     assert res.logs[3][1]["t"].shape == (25,)  # 100 steps, one row in 4
+    # its rate counts only the runs it computed: `elapsed` did not time the kept ones
+    assert res.resumed == kept and ref.resumed == 0
     # a complete store is read back without running anything
     again = monte_carlo(sc, DISPERSIONS, **{**kw, "progress": lambda d, t: seen.append(-1)},
                         store=store)
     assert_identical(ref, again)
+    assert again.resumed == 30
+    from auvftc.montecarlo.command import _print_summary
+
+    for r, computed in ((res, 30 - kept), (again, 0)):
+        out = io.StringIO()
+        _print_summary(r, out)
+        rate = f"{computed / r.elapsed:.1f}" if computed else "nan"
+        assert (f"({rate} runs/s over the {computed} computed now; {30 - computed} read back "
+                "from the store)") in out.getvalue().splitlines()[0]
 
 
 _KILLED_STUDY = """

@@ -50,9 +50,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _print_summary(res: MonteCarloResult, out: IO[str]) -> None:
     s = res.summary()
     c = s["counts"]
-    rate = res.n_runs / res.elapsed if res.elapsed > 0 else math.nan
+    computed = res.n_runs - res.resumed
+    rate = computed / res.elapsed if res.elapsed > 0 and computed > 0 else math.nan
+    resumed = f"; {res.resumed} read back from the store" if res.resumed else ""
     out.write(f"{s['scenario']}: {s['n_runs']} runs, seed {s['seed']}, {res.elapsed:.2f} s "
-              f"({rate:.1f} runs/s)\n")
+              f"({rate:.1f} runs/s over the {computed} computed now{resumed})\n")
     out.write("  " + ", ".join(f"{k} {v}" for k, v in c.items()) + "\n")
     out.write(f"  success rate (z1 in region after t_transient): {s['success_rate']:.4f}\n")
     out.write(f"  e success rate (e in region after t_transient): {s['e_success_rate']:.4f}\n")

@@ -91,6 +91,9 @@ class MonteCarloResult(ArrayAccess):
         self.messages = {int(k): str(v) for k, v in messages.items()}
         self.logs = dict(logs or {})
         self.elapsed = float(elapsed)
+        #: Runs read back from a study store (``store=``) rather than computed in ``elapsed``:
+        #: the rate of this call is ``(n_runs - resumed) / elapsed`` runs/s.
+        self.resumed = 0
         #: The metrics of the arrays, name -> kind (see ``METRICS``), in table order.
         self.metric_kinds: dict[str, str] = (
             {str(k): str(v) for k, v in metric_kinds.items()} if metric_kinds is not None
@@ -250,7 +253,7 @@ class MonteCarloResult(ArrayAccess):
         return {
             "scenario": self.scenario.name, "n_runs": self.n_runs, "seed": self.seed,
             "dispersions": self.dispersions, "counts": self.counts, **self.rates(),
-            "metrics": stats, "elapsed_s": self.elapsed,
+            "metrics": stats, "elapsed_s": self.elapsed, "resumed_runs": self.resumed,
         }
 
     # --- export --------------------------------------------------------------------------

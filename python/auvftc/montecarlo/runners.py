@@ -306,6 +306,7 @@ def monte_carlo(scenario: ScenarioLike, dispersions: Iterable[Dispersion] | None
         if not load:
             return st
         res = st.load(elapsed)
+        res.resumed = done0  # runs of an earlier call, not timed by `elapsed`
     else:
         ordered = [parts[s] for s in sorted(parts)]
         res = MonteCarloResult._from_core(sc, disp, int(seed), ordered or [empty], elapsed)
