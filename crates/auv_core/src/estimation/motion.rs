@@ -507,3 +507,136 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         true
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuation::thrusters::odin_b;
+    use crate::plant;
+    use crate::vehicle::Fossen6;
+    use nalgebra::{SVector, Vector3};
+
+    const DT: f64 = 0.01;
+
+    /// ODIN in open loop, the nominal model exact and no current: each thruster commanded
+    /// its share of the net buoyancy (10 N up, so the vertical ones push down) plus a sinusoid
+    /// of its own frequency and amplitude `amp`. `delivered(t, ū)` is what the thrusters give.
+    /// A disturbance wrench that no model explains (`dist` N and N·m, sinusoids at 0.9–1.9 Hz
+    /// along every DOF) stands for the model error: without it any fault is a large step
+    /// against a zero residual, and only the fast test would ever isolate.
+    /// Returns the estimate after every interval.
+    fn run(
+        t_end: f64,
+        amp: [f64; 8],
+        dist: f64,
+        delivered: impl Fn(f64, &SVector<f64, 8>) -> SVector<f64, 8>,
+    ) -> Vec<(f64, FaultEstimate<8>)> {
+        let v = Fossen6::odin();
+        let b = odin_b();
+        let u_ref = SVector::<f64, 8>::repeat(200.0);
+        let capacity = SVector::<f64, 6>::from_fn(|i, _| {
+            (0..8).map(|j| b[(i, j)].abs() * u_ref[j]).sum::<f64>()
+        });
+        let mut est = MotionEstimator::new(v.clone(), b, capacity, u_ref, 1.0, 20.0, DT);
+        let hover = b.pseudo_inverse(1e-12).unwrap()
+            * SVector::<f64, 6>::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0);
+        let mut x = plant::PlantState {
+            eta: SVector::zeros(),
+            nu: SVector::zeros(),
+        };
+        let mut out = Vec::new();
+        let n = (t_end / DT).round() as usize;
+        for k in 0..n {
+            let t = k as f64 * DT;
+            let ubar = SVector::<f64, 8>::from_fn(|j, _| {
+                let f = 0.13 + 0.07 * j as f64;
+                hover[j] + amp[j] * (std::f64::consts::TAU * f * t).sin()
+            });
+            let w = SVector::<f64, 6>::from_fn(|i, _| {
+                let f = 0.9 + 0.2 * i as f64;
+                dist * (std::f64::consts::TAU * f * t + i as f64).sin()
+            });
+            let tau = b * delivered(t, &ubar) + w;
+            let x1 = plant::step(&v, &x, &tau, &Vector3::zeros(), DT, 1).unwrap();
+            est.update(t + DT, &x, &x1, &ubar, DT);
+            out.push((t + DT, est.estimate));
+            x = x1;
+        }
+        out
+    }
+
+    fn first(log: &[(f64, FaultEstimate<8>)], p: impl Fn(&FaultEstimate<8>) -> bool) -> f64 {
+        log.iter()
+            .find(|(_, e)| p(e))
+            .map_or(f64::INFINITY, |(t, _)| *t)
+    }
+
+    #[test]
+    fn fault_free_stays_healthy_and_a_total_failure_is_isolated() {
+        let amp = [40.0, 35.0, 30.0, 45.0, 20.0, 25.0, 15.0, 30.0];
+        let log = run(20.0, amp, 3.0, |_, u| *u);
+        assert!(
+            log.iter().all(|(_, e)| e.k_hat().max() < 1e-12),
+            "a false alarm"
+        );
+        // thruster 2 fails at 10 s
+        let log = run(20.0, amp, 3.0, |t, u| {
+            let mut d = *u;
+            if t >= 10.0 {
+                d[2] = 0.0;
+            }
+            d
+        });
+        let t_iso = first(&log, |e| e.effectiveness[2] < LOST_FOR_TESTS);
+        assert!((10.0..12.0).contains(&t_iso), "isolated at {t_iso}");
+        let end = log.last().unwrap().1;
+        assert!(!end.stuck[2] && end.effectiveness[2] == 0.0, "{end:?}");
+        for j in (0..8).filter(|&j| j != 2) {
+            assert!(end.k_hat()[j] < 1e-12, "thruster {j}: {end:?}");
+        }
+    }
+
+    #[test]
+    fn a_partial_isolation_deepens_within_the_refractory_period() {
+        // thruster 5 loses 60 % at 10 s, then fails completely at 13 s, within the 5 s
+        // refractory period after the first isolation: the thruster latched with a partial
+        // loss is isolated again, deeper, once DEEPEN_DELAY has passed (the refractory period
+        // holds only the other thrusters). Measured: 0.45 at 11.98 s, lost 0.8 s after 13 s.
+        let amp = [40.0, 35.0, 30.0, 45.0, 20.0, 40.0, 15.0, 30.0];
+        let log = run(20.0, amp, 3.0, |t, u| {
+            let mut d = *u;
+            if t >= 13.0 {
+                d[5] = 0.0;
+            } else if t >= 10.0 {
+                d[5] *= 0.4;
+            }
+            d
+        });
+        let partial = first(&log, |e| e.effectiveness[5] < 0.9);
+        let eff_partial = log
+            .iter()
+            .find(|(t, _)| *t >= partial)
+            .unwrap()
+            .1
+            .effectiveness[5];
+        assert!(
+            (10.0..13.0).contains(&partial),
+            "first isolation at {partial}"
+        );
+        assert!(
+            (0.25..0.55).contains(&eff_partial),
+            "partial loss {eff_partial}"
+        );
+        let lost = first(&log, |e| e.effectiveness[5] < LOST_FOR_TESTS);
+        assert!(
+            (13.0..partial + REFRACTORY).contains(&lost) && lost >= partial + DEEPEN_DELAY,
+            "lost at {lost}, partial at {partial}"
+        );
+        let end = log.last().unwrap().1;
+        for j in (0..8).filter(|&j| j != 5) {
+            assert!(end.k_hat()[j] < 1e-12, "thruster {j}: {end:?}");
+        }
+    }
+
+    const LOST_FOR_TESTS: f64 = super::super::LOST;
+}
