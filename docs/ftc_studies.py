@@ -12,7 +12,7 @@ import numpy as np
 
 import auvftc
 from auvftc import TotalFailure
-from auvftc.ftc_sweep import CONFIGS
+from auvftc.ftc_sweep import CONFIGS, MAIN
 
 
 def double(runs_per_pair: int = 3, seed: int = 13):
@@ -20,7 +20,8 @@ def double(runs_per_pair: int = 3, seed: int = 13):
     (1-4) and one vertical (5-8) thruster fail, 16 pairs; the second 0-20 s after the first."""
     base = auvftc.paper_scenario("ellipse-case1").robust().replace(t_final=140.0)
     out = {}
-    for cname, cfg in CONFIGS.items():
+    for cname in MAIN:
+        cfg = CONFIGS[cname]
         if cfg.get("allocation") == "paper" or cfg.get("fault_estimation") == "none":
             continue
         rng = np.random.default_rng(seed)

@@ -229,6 +229,23 @@ def test_ftc_sweep_counts_and_writes_its_table(tmp_path):
         assert (tmp_path / f).stat().st_size > 0
 
 
+def test_ftc_sweep_draws_follow_the_configuration_not_the_selection(case1):
+    """A configuration run alone gets the draws it gets beside others (its cell seeds follow
+    its position in CONFIGS), so `--config X` reproduces X's row of the whole sweep; the
+    default selection is MAIN, and every allocator x estimation is in CONFIGS."""
+    from auvftc.ftc_sweep import CONFIGS, MAIN, sweep
+
+    base = case1.robust().replace(t_final=12.0, recovery_window=2.0)
+    fb, oracle = "weighted + thruster_feedback", "constrained + ORACLE (true faults, upper bound)"
+    alone = sweep(1, seed=3, base=base, configs=[fb], progress=False, onset=(5.0, 9.0))
+    both = sweep(1, seed=3, base=base, configs=[oracle, fb], progress=False, onset=(5.0, 9.0))
+    assert alone.cells and all(both.cells[k] == v for k, v in alone.cells.items())
+    assert MAIN[0] == "paper + none (the paper)" and set(MAIN) < set(CONFIGS)
+    pairs = {(c["allocation"], c["fault_estimation"]) for c in CONFIGS.values()}
+    assert {(a, e) for a in ("pseudo_inverse", "weighted", "constrained")
+            for e in ("none", "motion", "thruster_feedback", "oracle")} <= pairs
+
+
 def test_monte_carlo_disperses_over_the_pipeline(case1):
     from auvftc.montecarlo import Choice
 

@@ -42,6 +42,16 @@ CONFIGS: Dict[str, Dict[str, Any]] = {
     "constrained + ORACLE (true faults, upper bound)": {"allocation": "constrained",
                                                        "fault_estimation": "oracle"},
 }
+#: The configurations ``auvftc ftc-sweep`` runs by default (the paper, and the constrained
+#: allocator with each estimation).
+MAIN: Tuple[str, ...] = tuple(CONFIGS)
+# every other allocator with each estimation (``auvftc ftc-sweep --all``); appended, so that a
+# configuration's draws (its cell seeds follow its position here) do not move
+for _alloc in ("pseudo_inverse", "weighted"):
+    for _est, _label in (("none", "none"), ("motion", "motion"),
+                         ("thruster_feedback", "thruster_feedback"),
+                         ("oracle", "ORACLE (true faults, upper bound)")):
+        CONFIGS[f"{_alloc} + {_label}"] = {"allocation": _alloc, "fault_estimation": _est}
 
 #: Fault kinds: name -> (profile at onset 0, extra dispersions on the thruster's profile).
 KINDS: Tuple[str, ...] = ("total", "stuck 0", "stuck +25%", "stuck -25%", "loss 0.5-0.95")
@@ -128,10 +138,14 @@ class SweepResult:
         import matplotlib.pyplot as plt
 
         cfgs = self.configs
-        fig, axes = plt.subplots(1, len(cfgs), figsize=(3.2 * len(cfgs), 4.2), sharey=True,
+        ncols = min(5, len(cfgs))  # five panels a row
+        nrows = -(-len(cfgs) // ncols)
+        fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols, 4.2 * nrows), sharey=True,
                                  constrained_layout=True, squeeze=False)
+        for ax in axes.flat[len(cfgs):]:
+            ax.set_visible(False)
         im = None
-        for ax, c in zip(axes[0], cfgs):
+        for ax, c in zip(axes.flat, cfgs):
             grid = np.array([[self.rate(c, [t], k) for k in KINDS] for t in range(8)])
             im = ax.imshow(100 * grid, vmin=0, vmax=100, cmap="RdYlGn", aspect="auto")
             for t in range(8):
@@ -140,9 +154,10 @@ class SweepResult:
                             fontsize=7)
             ax.set_xticks(range(len(KINDS)), KINDS, rotation=60, fontsize=7)
             ax.set_title(c.replace(" (", "\n("), fontsize=8)
-        axes[0][0].set_yticks(range(8), [f"thruster {i + 1} (index {i})" for i in range(8)],
+        for row in axes:
+            row[0].set_yticks(range(8), [f"thruster {i + 1} (index {i})" for i in range(8)],
                               fontsize=7)
-        fig.colorbar(im, ax=axes[0].tolist(),
+        fig.colorbar(im, ax=axes.ravel().tolist(),
                      label="success (%): z1 and e in region from onset + 15 s")
         _atomic.write_with(Path(path), lambda f: fig.savefig(f, format="png", dpi=110))
         plt.close(fig)
@@ -155,7 +170,8 @@ def sweep(runs_per_cell: int = 50, seed: int = 11, base: Optional[Scenario] = No
           config_map: Optional[Dict[str, Dict[str, Any]]] = None) -> SweepResult:
     """Run the sweep. `base`: the scenario (default ``ellipse-case1`` with the robust guidance,
     120 s so that a fault at 90 s has its 15 s recovery window); `configs`: names of
-    `config_map` (default ``CONFIGS``; every one by default), each a dict of scenario fields;
+    `config_map` (default ``CONFIGS``, of which ``MAIN`` by default; every one of a
+    `config_map` given), each a dict of scenario fields;
     `onset`: the range of the fault onset (s)."""
     if int(runs_per_cell) < 1:
         from . import _core
@@ -165,13 +181,18 @@ def sweep(runs_per_cell: int = 50, seed: int = 11, base: Optional[Scenario] = No
     base = base if base is not None else (
         paper_scenario("ellipse-case1").robust().replace(t_final=120.0))
     cmap = CONFIGS if config_map is None else config_map
-    names = list(configs) if configs is not None else list(cmap)
+    names = list(configs) if configs is not None else (
+        list(MAIN) if config_map is None else list(cmap))
     limit = float(min(max(abs(a), b) for a, b in zip(base.thrusters.u_min,
                                                       base.thrusters.u_max)))
     out = SweepResult(int(runs_per_cell), int(seed))
     total = len(names) * base.n_thrusters * len(KINDS)
     done = 0
-    for ci, cname in enumerate(names):
+    order = list(cmap)
+    for cname in names:
+        # the cell seeds follow the configuration's position in `config_map`, not in
+        # `configs`: a configuration run alone gets the draws it gets in the whole sweep
+        ci = order.index(cname)
         cfg = cmap[cname]
         for th in range(base.n_thrusters):
             for ki, kind in enumerate(KINDS):
@@ -207,11 +228,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=11, help="the study's seed (default 11)")
     p.add_argument("--out", default="ftc-sweep", help="output folder (default ftc-sweep)")
     p.add_argument("--config", action="append", choices=list(CONFIGS), default=None,
-                   help="a configuration to run (repeatable; default: all)")
+                   help="a configuration to run (repeatable; default: the paper and the "
+                        "constrained allocator with each estimation)")
+    p.add_argument("--all", action="store_true",
+                   help=f"every allocation x estimation configuration ({len(CONFIGS)}; the "
+                        "pseudo-inverse and weighted allocators too)")
 
 
 def run(args: argparse.Namespace) -> int:
-    res = sweep(args.runs, args.seed, configs=args.config)
+    configs = list(CONFIGS) if args.all else (args.config or list(MAIN))
+    res = sweep(args.runs, args.seed, configs=configs)
     out = Path(args.out)
     md = res.to_markdown()
     _atomic.write_text(out / "ftc_sweep.md", md + "\n")
@@ -223,4 +249,4 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-__all__ = ["CONFIGS", "KINDS", "SweepResult", "add_arguments", "run", "sweep"]
+__all__ = ["CONFIGS", "KINDS", "MAIN", "SweepResult", "add_arguments", "run", "sweep"]
