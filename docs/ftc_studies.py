@@ -2,6 +2,8 @@
 
     python docs/ftc_studies.py detection [runs]   # false alarms and isolation times
     python docs/ftc_studies.py double [runs]      # rank-preserving double total failures
+    python docs/ftc_studies.py vehicles [runs]    # motion's false alarms and isolation times
+                                                  # on BlueROV2 Heavy and RexROV
 """
 
 from __future__ import annotations
@@ -88,6 +90,36 @@ def detection(n: int = 200, seed: int = 5):
     return out
 
 
+def vehicle_detection(n: int = 100, seed: int = 5):
+    """`motion` (its defaults) on the preset vehicles' scaled ellipse (docs/vehicles.md): false
+    alarms in n fault-free runs, and the isolation time of a total failure of a random
+    thruster at a random onset (the scaled 10-90 s) in each. Returns {vehicle: (false-alarm
+    rate, isolation times (s, inf if never), time scale)}."""
+    from auvftc import vehicles
+
+    out = {}
+    for name in ("bluerov2_heavy", "rexrov"):
+        m = vehicles.load_vehicle(name)
+        ts = vehicles.scaled_settings(m)["similarity"].time
+        base = vehicles.ellipse_scenario(m).replace(t_final=120.0 * ts, allocation="constrained",
+                                                    fault_estimation="motion")
+        rng = np.random.default_rng(seed)
+        fa, iso = 0, []
+        for _ in range(n):
+            sc = base.replace(uncertainty=float(rng.uniform(0.5, 1.0)),
+                              seed=int(rng.integers(0, 2**31)))
+            r = auvftc.simulate(sc)
+            steps = int(round(1.0 / sc.dt))
+            fa += any(longest_run(r.k_hat[:, j] > 0.3) > steps for j in range(8))
+            th, onset = int(rng.integers(0, 8)), float(rng.uniform(10, 90)) * ts
+            r = auvftc.simulate(sc.with_fault(th, TotalFailure(onset=onset)))
+            k = int(np.searchsorted(r.t, onset))
+            hit = np.where(r.k_hat[k:, th] > 0.8)[0]
+            iso.append(hit[0] * sc.dt if len(hit) else np.inf)
+        out[m.name] = (fa / n, np.array(iso), ts)
+    return out
+
+
 def detection_table(out) -> str:
     lines = ["| estimator | failed thrusters | fault-free runs with a false alarm | isolation of "
              "a total failure: median / p95 / never |", "|---|---|---|---|"]
@@ -109,6 +141,15 @@ def main() -> None:
         print("| configuration | success | diverged | runs |\n|---|---|---|---|")
         for cname, (ok, div, m) in double(n).items():
             print(f"| {cname} | {100 * ok / m:.1f} % | {100 * div / m:.1f} % | {m} |")
+        return
+    if len(sys.argv) > 1 and sys.argv[1] == "vehicles":
+        n = int(sys.argv[2]) if len(sys.argv) > 2 else 100
+        print("| vehicle | fault-free runs with a false alarm | isolation of a total failure: "
+              "median / p95 / never |\n|---|---|---|")
+        for v, (fa, iso, _) in vehicle_detection(n).items():
+            fin = iso[np.isfinite(iso)]
+            print(f"| {v} | {100 * fa:.1f} % of {n} | {np.median(fin):.2f} s / "
+                  f"{np.percentile(fin, 95):.2f} s / {np.count_nonzero(~np.isfinite(iso))} |")
         return
     n = int(sys.argv[2]) if len(sys.argv) > 2 else 200
     print(detection_table(detection(n)))
