@@ -244,9 +244,19 @@ impl<const M: usize> ThrustSensor<M> {
 /// Per-thruster least squares with exponential forgetting (time constant `window`) of the
 /// measured thrust y on the expected thrust ū: y = a ū + c, a the effectiveness and c the
 /// thrust of a thruster that no longer follows its command (the estimator of
-/// `thruster_feedback`). A ridge prior of weight ρ towards (a, c) = (1, 0) keeps the fit defined
-/// while ū hardly varies (an idle or steady thruster stays healthy); with a varying command the
-/// data dominate it. Units are normalised by the thruster's limit.
+/// `thruster_feedback`). A ridge prior of weight ρ keeps the fit defined while ū hardly varies;
+/// with a varying command the data dominate it. The prior is the simplest fault that explains
+/// the window's mean operating point (ū̄, ȳ): healthy, (a, c) = (1, 0), while ȳ is within
+/// [`FEEDBACK_BAND`] (plus five standard errors of the noise) of ū̄; a partial loss (ȳ/ū̄, 0)
+/// when ȳ lies between 0 and ū̄; otherwise stuck, (0, ȳ). With a prior always at "healthy", a
+/// thruster stuck far from a slowly varying command was read as a healthy one with an offset
+/// c, which the allocator ignores (ODIN's thruster 3 stuck at +50 N while commanded −62 N: one
+/// sweep run diverged). A step (the measurement [`FEEDBACK_STEP`] off the believed delivered
+/// thrust for [`FEEDBACK_STEP_SAMPLES`] samples) restarts the thruster's window: a window that
+/// mixes samples from before and after a step fits a line through both, whose slope says
+/// nothing (a stuck thruster was read as healthy again 0.3 s after its onset). The restarted
+/// fit starts from the prior of the step's operating point. Units are normalised by the
+/// thruster's limit.
 #[derive(Clone, Debug)]
 pub struct FeedbackEstimator<const M: usize> {
     /// Expected thrust, delayed like the measurement.
@@ -256,6 +266,11 @@ pub struct FeedbackEstimator<const M: usize> {
     sums: [[f64; 5]; M],
     lambda: f64,
     u_ref: SVector<f64, M>,
+    /// Healthy band of |ȳ − ū̄| per thruster (fraction of its limit).
+    band: SVector<f64, M>,
+    /// Step threshold per thruster (fraction of its limit), and the samples in a row past it.
+    step: SVector<f64, M>,
+    over: [u32; M],
     pub estimate: FaultEstimate<M>,
 }
 
@@ -265,14 +280,62 @@ const IDLE_FRACTION: f64 = 0.05;
 /// Weight ρ of the feedback fit's prior, in (fraction of the limit)² × samples.
 const FEEDBACK_PRIOR: f64 = 2e-3;
 
+/// Largest |ȳ − ū̄| (fraction of the limit) of a healthy thruster's prior, beside the noise's
+/// five standard errors over the window.
+pub const FEEDBACK_BAND: f64 = 0.02;
+
+/// The feedback fit's fast test: a measurement that departs from the believed delivered thrust
+/// by more than this fraction of the limit (plus five noise standard deviations) ...
+pub const FEEDBACK_STEP: f64 = 0.1;
+/// ... in this many samples in a row restarts the thruster's window (see
+/// [`FeedbackEstimator`]).
+pub const FEEDBACK_STEP_SAMPLES: u32 = 1;
+
+/// The feedback fit of one thruster: min Σ λᵏ (y − a ū − c)² + ρ((a − a₀)² + (c − c₀)²) over
+/// a ∈ [0, 1], from the forgetting sums `s` = [Σ1, Σū, Σū², Σy, Σyū]:
+/// [Σū² + ρ, Σū; Σū, Σ1 + ρ] [a; c] = [Σyū + ρ a₀; Σy + ρ c₀], and with a outside [0, 1] the
+/// least-squares c for a on its bound (the second normal equation, Σū a + (Σ1 + ρ) c = Σy + ρc₀).
+/// The unconstrained c belongs to the unconstrained a: a window that straddles a stuck
+/// thruster's onset fits a steep negative a, whose c was −578 N for a thruster stuck at +50 N.
+fn ridge_fit(s: &[f64; 5], r: f64, a0: f64, c0: f64) -> (f64, f64) {
+    let (h11, h12, h22) = (s[2] + r, s[1], s[0] + r);
+    let (g1, g2) = (s[4] + r * a0, s[3] + r * c0);
+    let det = h11 * h22 - h12 * h12;
+    if det <= 1e-12 {
+        return (1.0, 0.0);
+    }
+    let a = (h22 * g1 - h12 * g2) / det;
+    if (0.0..=1.0).contains(&a) {
+        (a, (h11 * g2 - h12 * g1) / det)
+    } else {
+        let a = a.clamp(0.0, 1.0);
+        (a, (g2 - h12 * a) / h22)
+    }
+}
+
 impl<const M: usize> FeedbackEstimator<M> {
-    pub fn new(delay_steps: usize, window: f64, dt: f64, u_ref: SVector<f64, M>) -> Self {
+    /// `noise_std` (N): the measurement's, for the healthy band.
+    pub fn new(
+        delay_steps: usize,
+        window: f64,
+        dt: f64,
+        u_ref: SVector<f64, M>,
+        noise_std: f64,
+    ) -> Self {
+        let lambda = (-dt / window).exp();
+        // samples in the window: 1 / (1 − λ); the standard error of a mean over them
+        let n_eff = 1.0 / (1.0 - lambda).max(1e-12);
+        let band = u_ref.map(|r| FEEDBACK_BAND + 5.0 * noise_std / r / n_eff.sqrt());
+        let step = u_ref.map(|r| FEEDBACK_STEP + 5.0 * noise_std / r);
         FeedbackEstimator {
             line: vec![SVector::zeros(); delay_steps + 1],
             head: 0,
             sums: [[0.0; 5]; M],
-            lambda: (-dt / window).exp(),
+            lambda,
             u_ref,
+            band,
+            step,
+            over: [0; M],
             estimate: FaultEstimate::healthy(),
         }
     }
@@ -287,6 +350,21 @@ impl<const M: usize> FeedbackEstimator<M> {
         let r = FEEDBACK_PRIOR;
         for i in 0..M {
             let (x, y) = (ubar[i] / self.u_ref[i], measured[i] / self.u_ref[i]);
+            let e = &self.estimate;
+            let believed = if e.stuck[i] {
+                e.stuck_thrust[i] / self.u_ref[i]
+            } else {
+                e.effectiveness[i] * x
+            };
+            self.over[i] = if (y - believed).abs() > self.step[i] {
+                self.over[i] + 1
+            } else {
+                0
+            };
+            if self.over[i] >= FEEDBACK_STEP_SAMPLES {
+                self.sums[i] = [0.0; 5];
+                self.over[i] = 0;
+            }
             let s = &mut self.sums[i];
             for (k, v) in [1.0, x, x * x, y, x * y].into_iter().enumerate() {
                 s[k] = l * s[k] + v;
@@ -298,15 +376,16 @@ impl<const M: usize> FeedbackEstimator<M> {
                 // but still give what it delivers, c = (Σy − a Σū) / (Σ1 + ρ)
                 (latched, (s[3] - latched * s[1]) / (s[0] + r))
             } else {
-                // [Σū² + ρ, Σū; Σū, Σ1 + ρ] [a; c] = [Σyū + ρ; Σy]
-                let (h11, h12, h22) = (s[2] + r, s[1], s[0] + r);
-                let (g1, g2) = (s[4] + r, s[3]);
-                let det = h11 * h22 - h12 * h12;
-                if det > 1e-12 {
-                    ((h22 * g1 - h12 * g2) / det, (h11 * g2 - h12 * g1) / det)
-                } else {
+                // the prior (a₀, c₀): the simplest fault that explains the mean operating point
+                let (xm, ym) = (s[1] / s[0].max(1e-300), s[3] / s[0].max(1e-300));
+                let (a0, c0) = if (ym - xm).abs() <= self.band[i] {
                     (1.0, 0.0)
-                }
+                } else if xm.abs() > 1e-9 && (0.0..=1.0).contains(&(ym / xm)) {
+                    (ym / xm, 0.0)
+                } else {
+                    (0.0, ym)
+                };
+                ridge_fit(s, r, a0, c0)
             };
             let eff = a.clamp(0.0, 1.0);
             let c = c * self.u_ref[i];
@@ -360,7 +439,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> FaultEstimator<N, M, V> {
                 let d = (delay / dt).round() as usize;
                 FaultEstimator::Feedback {
                     sensor: ThrustSensor::new(d, noise_std, seeds::rng(seed, seeds::THRUST_SENSOR)),
-                    fit: FeedbackEstimator::new(d, window, dt, u_ref),
+                    fit: FeedbackEstimator::new(d, window, dt, u_ref, noise_std),
                 }
             }
             FaultEstimationConfig::Motion {
@@ -434,11 +513,79 @@ mod tests {
         assert_eq!(s0.measure(&SVector::<f64, 1>::new(5.0))[0], 5.0);
     }
 
+    /// Thruster 0 sticks at +50 N while commanded about −62 N (slowly varying): from the first
+    /// measurement after the onset (0.05 s delay) it is stuck at its thrust, and stays so. With
+    /// the window not restarted, a line through the samples before and after the step gave a
+    /// steep negative slope, then (clamped) a stuck thrust of the wrong sign, then a healthy
+    /// thruster with an offset. Thruster 1 stays healthy under the noise, with no reset. A
+    /// partial loss at a steady command is taken as that loss (the prior of its operating
+    /// point), not as an offset.
+    #[test]
+    fn feedback_takes_a_step_at_once_and_keeps_it() {
+        let dt = 0.01;
+        let u_ref = SVector::<f64, 3>::repeat(200.0);
+        let (delay, onset) = (5, 300);
+        let mut est = FeedbackEstimator::<3>::new(delay, 0.2, dt, u_ref, 1.0);
+        let mut sensor = ThrustSensor::<3>::new(delay, 1.0, ChaCha8Rng::seed_from_u64(7));
+        for k in 0..600 {
+            let t = k as f64 * dt;
+            let u =
+                SVector::<f64, 3>::new(-62.0 + 2.0 * (0.3 * t).sin(), 40.0 * (0.9 * t).cos(), 60.0);
+            let mut delivered = u;
+            if k >= onset {
+                delivered[0] = 50.0;
+                delivered[2] = 0.5 * u[2];
+            }
+            let y = sensor.measure(&delivered);
+            est.update(&u, &y);
+            let e = est.estimate;
+            if k >= onset + delay {
+                assert!(
+                    e.stuck[0] && (e.stuck_thrust[0] - 50.0).abs() < 4.0,
+                    "k {k}: {e:?}"
+                );
+            } else {
+                assert!(e.k_hat()[0] < 0.1, "k {k}: {e:?}");
+            }
+            assert!(e.k_hat()[1] < 0.1, "k {k}: {e:?}");
+            if k >= onset + delay + 3 {
+                assert!(
+                    !e.stuck[2] && (e.effectiveness[2] - 0.5).abs() < 0.05,
+                    "k {k}: {e:?}"
+                );
+            }
+        }
+    }
+
+    /// The fit by hand: data on y = 0.5 − ū (slope −1) for ū in 0.2..0.4 give a = −1 without
+    /// the bound; on it, a = 0 and c the mean of y, 0.2 (not the line's intercept 0.5); data on
+    /// y = 0.3 ū + 0.1 are fitted exactly, the prior barely moving them.
+    #[test]
+    fn ridge_fit_by_hand() {
+        let sums = |f: &dyn Fn(f64) -> f64| {
+            let mut s = [0.0; 5];
+            for k in 0..=20 {
+                let x = 0.2 + 0.01 * k as f64;
+                let y = f(x);
+                for (i, v) in [1.0, x, x * x, y, x * y].into_iter().enumerate() {
+                    s[i] += v;
+                }
+            }
+            s
+        };
+        let (a, c) = ridge_fit(&sums(&|x| 0.5 - x), 1e-9, 1.0, 0.0);
+        assert!(a == 0.0 && (c - 0.2).abs() < 1e-6, "{a} {c}");
+        let (a, c) = ridge_fit(&sums(&|x| 0.3 * x + 0.1), 1e-9, 1.0, 0.0);
+        assert!((a - 0.3).abs() < 1e-5 && (c - 0.1).abs() < 1e-5, "{a} {c}");
+        // no data: the prior
+        assert_eq!(ridge_fit(&[0.0; 5], 1.0, 0.4, 0.1), (0.4, 0.1));
+    }
+
     #[test]
     fn feedback_fit_finds_loss_and_stuck() {
         let dt = 0.01;
         let u_ref = SVector::<f64, 2>::repeat(200.0);
-        let mut est = FeedbackEstimator::<2>::new(5, 0.5, dt, u_ref);
+        let mut est = FeedbackEstimator::<2>::new(5, 0.5, dt, u_ref, 1.0);
         let mut sensor = ThrustSensor::<2>::new(5, 1.0, ChaCha8Rng::seed_from_u64(3));
         for k in 0..1000 {
             let t = k as f64 * dt;
