@@ -168,15 +168,18 @@ def test_motion_estimator_no_false_alarm_and_isolates_a_stuck_vertical_thruster(
     assert r.summary["z1_recovered"]
 
 
-def test_motion_isolates_a_large_stuck_step_at_once(case1):
+@pytest.mark.parametrize("estimation", ["motion", "thruster_feedback"])
+def test_a_large_stuck_step_is_isolated_at_once(case1, estimation):
     """Thruster 2 sticks at +50 N while it is commanded about -62 N: a 112 N step, some
-    7 rad/s^2 in yaw on ODIN. From the motion alone it is isolated within 0.1 s (the fast
-    test), as stuck at its thrust; the heading stays within 0.6 rad (the ORACLE: 0.50 rad;
-    with the hypothesis bank alone it was isolated after 0.91 s, and the vehicle pitched past
-    89 deg 3 s after the onset), and both errors recover."""
+    7 rad/s^2 in yaw on ODIN. It is isolated within 0.1 s, as stuck at its thrust: from the
+    motion alone by the fast test (with the hypothesis bank alone it took 0.91 s, and the
+    vehicle pitched past 89 deg 3 s after the onset), from the thrust measurement by the
+    restarted window (before, the fit read it as healthy again 0.3 s after the onset, with a
+    stuck thrust of -578 N in between). The heading stays within 0.6 rad (the ORACLE:
+    0.50 rad), and both errors recover."""
     onset = 50.419398700491215
-    sc = case1.robust("motion").replace(t_final=80.0, uncertainty=0.7454393872002685,
-                                        seed=1500046423)
+    sc = case1.robust(estimation).replace(t_final=80.0, uncertainty=0.7454393872002685,
+                                          seed=1500046423)
     sc = sc.with_fault(2, Stuck(onset=onset, value=50.0))
     r = auvftc.simulate(sc)
     k = int(np.searchsorted(r.t, onset))

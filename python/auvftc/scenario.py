@@ -588,8 +588,8 @@ class FaultEstimation(_Data):
     each topping up its thruster's load, so that a thruster carrying little shows a failure;
     0 turns it off). None for a setting means the core's default. ``FaultEstimation()`` is
     the recommended "thruster_feedback" (it needs a measurement of each thruster's thrust,
-    e.g. from its RPM; "motion" needs none: 100 % of the ODIN single-fault sweep against
-    99.6 %; see ``docs/ftc.md`` and ``docs/vehicles.md`` for RexROV).
+    e.g. from its RPM; "motion" needs none; both keep all 2,000 runs of the ODIN
+    single-fault sweep, see ``docs/ftc.md`` and ``docs/vehicles.md`` for RexROV).
     """
 
     kind: str = field(default_factory=lambda: _pipeline("robust", "fault_estimation")["kind"])
