@@ -502,6 +502,62 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
 
+    /// The defaults a scenario gets when it leaves a setting out, and the validation's bounds
+    /// on both sides, each error naming its field.
+    #[test]
+    fn defaults_and_validation_bounds() {
+        assert_eq!(
+            FaultEstimationConfig::thruster_feedback(),
+            FaultEstimationConfig::ThrusterFeedback {
+                noise_std: 1.0,
+                delay: 0.05,
+                window: 0.2
+            }
+        );
+        let motion = FaultEstimationConfig::motion();
+        assert_eq!(
+            motion,
+            FaultEstimationConfig::Motion {
+                window: 1.0,
+                bias_window: 20.0,
+                excitation: 0.1
+            }
+        );
+        assert_eq!(motion.excitation(), 0.1);
+        assert_eq!(FaultEstimationConfig::thruster_feedback().excitation(), 0.0);
+        let err = |c: FaultEstimationConfig| c.validate(0.01).unwrap_err().to_string();
+        let fb = |noise_std, delay, window| FaultEstimationConfig::ThrusterFeedback {
+            noise_std,
+            delay,
+            window,
+        };
+        let mo = |window, bias_window, excitation| FaultEstimationConfig::Motion {
+            window,
+            bias_window,
+            excitation,
+        };
+        // 10,000 intervals of delay are allowed, 10,001 are not
+        assert!(fb(0.0, 100.0, 0.2).validate(0.01).is_ok());
+        assert!(err(fb(0.0, 100.01, 0.2)).contains("fault_estimation.delay"));
+        assert!(err(fb(-1.0, 0.0, 0.2)).contains("fault_estimation.noise_std"));
+        assert!(err(fb(1.0, -0.01, 0.2)).contains("fault_estimation.delay"));
+        assert!(err(fb(1.0, 0.0, 0.0)).contains("fault_estimation.window"));
+        for ok in [0.0, 0.1, 0.5] {
+            assert!(mo(1.0, 20.0, ok).validate(0.01).is_ok(), "{ok}");
+        }
+        for bad in [-0.01, 0.51, f64::NAN] {
+            assert!(err(mo(1.0, 20.0, bad)).contains("fault_estimation.excitation"));
+        }
+        assert!(err(mo(0.0, 20.0, 0.1)).contains("fault_estimation.window"));
+        assert!(err(mo(1.0, 0.0, 0.1)).contains("fault_estimation.bias_window"));
+        // the serde defaults are the same
+        let parsed: FaultEstimationConfig = serde_json::from_str(r#"{"kind": "motion"}"#).unwrap();
+        assert_eq!(parsed, motion);
+        let parsed: FaultEstimationConfig =
+            serde_json::from_str(r#"{"kind": "thruster_feedback"}"#).unwrap();
+        assert_eq!(parsed, FaultEstimationConfig::thruster_feedback());
+    }
+
     #[test]
     fn sensor_delays_by_whole_intervals() {
         let mut s = ThrustSensor::<1>::new(3, 0.0, ChaCha8Rng::seed_from_u64(0));
