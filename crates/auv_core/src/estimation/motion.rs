@@ -520,7 +520,8 @@ mod tests {
 
     /// ODIN in open loop, the nominal model exact and no current: each thruster commanded
     /// its share of the net buoyancy (10 N up, so the vertical ones push down) plus a sinusoid
-    /// of its own frequency and amplitude `amp`. `delivered(t, ū)` is what the thrusters give.
+    /// of its own frequency and amplitude `amp`, about a mean `mean` (N).
+    /// `delivered(t, ū)` is what the thrusters give.
     /// A disturbance wrench that no model explains (`dist` N and N·m, sinusoids at 0.9–1.9 Hz
     /// along every DOF) stands for the model error: without it any fault is a large step
     /// against a zero residual, and only the fast test would ever isolate.
@@ -528,6 +529,7 @@ mod tests {
     fn run(
         t_end: f64,
         amp: [f64; 8],
+        mean: [f64; 8],
         dist: f64,
         delivered: impl Fn(f64, &SVector<f64, 8>) -> SVector<f64, 8>,
     ) -> Vec<(f64, FaultEstimate<8>)> {
@@ -550,7 +552,7 @@ mod tests {
             let t = k as f64 * DT;
             let ubar = SVector::<f64, 8>::from_fn(|j, _| {
                 let f = 0.13 + 0.07 * j as f64;
-                hover[j] + amp[j] * (std::f64::consts::TAU * f * t).sin()
+                hover[j] + mean[j] + amp[j] * (std::f64::consts::TAU * f * t).sin()
             });
             let w = SVector::<f64, 6>::from_fn(|i, _| {
                 let f = 0.9 + 0.2 * i as f64;
@@ -574,13 +576,13 @@ mod tests {
     #[test]
     fn fault_free_stays_healthy_and_a_total_failure_is_isolated() {
         let amp = [40.0, 35.0, 30.0, 45.0, 20.0, 25.0, 15.0, 30.0];
-        let log = run(20.0, amp, 3.0, |_, u| *u);
+        let log = run(20.0, amp, [0.0; 8], 3.0, |_, u| *u);
         assert!(
             log.iter().all(|(_, e)| e.k_hat().max() < 1e-12),
             "a false alarm"
         );
         // thruster 2 fails at 10 s
-        let log = run(20.0, amp, 3.0, |t, u| {
+        let log = run(20.0, amp, [0.0; 8], 3.0, |t, u| {
             let mut d = *u;
             if t >= 10.0 {
                 d[2] = 0.0;
@@ -603,7 +605,7 @@ mod tests {
         // loss is isolated again, deeper, once DEEPEN_DELAY has passed (the refractory period
         // holds only the other thrusters). Measured: 0.45 at 11.98 s, lost 0.8 s after 13 s.
         let amp = [40.0, 35.0, 30.0, 45.0, 20.0, 40.0, 15.0, 30.0];
-        let log = run(20.0, amp, 3.0, |t, u| {
+        let log = run(20.0, amp, [0.0; 8], 3.0, |t, u| {
             let mut d = *u;
             if t >= 13.0 {
                 d[5] = 0.0;
@@ -634,6 +636,39 @@ mod tests {
         );
         let end = log.last().unwrap().1;
         for j in (0..8).filter(|&j| j != 5) {
+            assert!(end.k_hat()[j] < 1e-12, "thruster {j}: {end:?}");
+        }
+    }
+
+    #[test]
+    fn a_large_step_is_isolated_by_the_fast_test_from_the_thrust_it_delivers() {
+        // thruster 2 sticks at +50 N while commanded about −40 N (a 90 N step; thrusters 0
+        // and 1 carry +40 N so that the vehicle does not drift away) under a small
+        // disturbance: the fast test isolates it within 0.1 s, stuck, starting from the
+        // thrust it delivered over those intervals (the bank would wait for its window, and
+        // start a lost thruster at 0 N)
+        let amp = [10.0, 8.0, 5.0, 12.0, 6.0, 7.0, 5.0, 9.0];
+        let mean = [20.0, 20.0, -40.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let log = run(14.0, amp, mean, 1.0, |t, u| {
+            let mut d = *u;
+            if t >= 10.0 {
+                d[2] = 50.0;
+            }
+            d
+        });
+        let t_iso = first(&log, |e| e.effectiveness[2] < LOST_FOR_TESTS);
+        assert!((10.0..10.1).contains(&t_iso), "isolated at {t_iso}");
+        let at = log.iter().find(|(t, _)| *t >= t_iso).unwrap().1;
+        assert!(
+            at.stuck[2] && (at.stuck_thrust[2] - 50.0).abs() < 10.0,
+            "{at:?}"
+        );
+        let end = log.last().unwrap().1;
+        assert!(
+            end.stuck[2] && (end.stuck_thrust[2] - 50.0).abs() < 3.0,
+            "{end:?}"
+        );
+        for j in (0..8).filter(|&j| j != 2) {
             assert!(end.k_hat()[j] < 1e-12, "thruster {j}: {end:?}");
         }
     }
