@@ -533,13 +533,38 @@ mod tests {
         dist: f64,
         delivered: impl Fn(f64, &SVector<f64, 8>) -> SVector<f64, 8>,
     ) -> Vec<(f64, FaultEstimate<8>)> {
+        run_with(t_end, amp, mean, dist, 1.0, Vector3::zeros(), delivered).0
+    }
+
+    /// [`run`] with the estimator's nominal model at `scale` × the true one (every mass,
+    /// damping and restoring term) and a constant earth-frame current `current` (m/s) in the
+    /// plant; also returns the estimator.
+    #[allow(clippy::type_complexity)]
+    fn run_with(
+        t_end: f64,
+        amp: [f64; 8],
+        mean: [f64; 8],
+        dist: f64,
+        scale: f64,
+        current: Vector3<f64>,
+        delivered: impl Fn(f64, &SVector<f64, 8>) -> SVector<f64, 8>,
+    ) -> (Vec<(f64, FaultEstimate<8>)>, MotionEstimator<6, 8, Fossen6>) {
         let v = Fossen6::odin();
+        let mut p = crate::vehicle::Fossen6Params::odin();
+        p.mass *= scale;
+        p.inertia = p.inertia.map(|r| r.map(|x| x * scale));
+        p.added_mass = p.added_mass.map(|r| r.map(|x| x * scale));
+        p.d_lin = p.d_lin.map(|x| x * scale);
+        p.d_quad = p.d_quad.map(|x| x * scale);
+        p.weight *= scale;
+        p.buoyancy *= scale;
+        let nominal = Fossen6::new(p).unwrap();
         let b = odin_b();
         let u_ref = SVector::<f64, 8>::repeat(200.0);
         let capacity = SVector::<f64, 6>::from_fn(|i, _| {
             (0..8).map(|j| b[(i, j)].abs() * u_ref[j]).sum::<f64>()
         });
-        let mut est = MotionEstimator::new(v.clone(), b, capacity, u_ref, 1.0, 20.0, DT);
+        let mut est = MotionEstimator::new(nominal, b, capacity, u_ref, 1.0, 20.0, DT);
         let hover = b.pseudo_inverse(1e-12).unwrap()
             * SVector::<f64, 6>::new(0.0, 0.0, 10.0, 0.0, 0.0, 0.0);
         let mut x = plant::PlantState {
@@ -559,12 +584,12 @@ mod tests {
                 dist * (std::f64::consts::TAU * f * t + i as f64).sin()
             });
             let tau = b * delivered(t, &ubar) + w;
-            let x1 = plant::step(&v, &x, &tau, &Vector3::zeros(), DT, 1).unwrap();
+            let x1 = plant::step(&v, &x, &tau, &current, DT, 1).unwrap();
             est.update(t + DT, &x, &x1, &ubar, DT);
             out.push((t + DT, est.estimate));
             x = x1;
         }
-        out
+        (out, est)
     }
 
     fn first(log: &[(f64, FaultEstimate<8>)], p: impl Fn(&FaultEstimate<8>) -> bool) -> f64 {
@@ -671,6 +696,29 @@ mod tests {
         for j in (0..8).filter(|&j| j != 2) {
             assert!(end.k_hat()[j] < 1e-12, "thruster {j}: {end:?}");
         }
+    }
+
+    #[test]
+    fn the_model_scale_and_the_current_are_fitted_without_a_false_alarm() {
+        // the nominal model at 0.7 × the true one and a 0.3 m/s current (its drag changes with
+        // the vehicle's speed): f and v̂_c converge to them, and no thruster is flagged
+        let amp = [40.0, 35.0, 30.0, 45.0, 20.0, 25.0, 15.0, 30.0];
+        let vc = Vector3::new(0.3, -0.2, 0.0);
+        let (log, est) = run_with(40.0, amp, [0.0; 8], 1.0, 0.7, vc, |_, u| *u);
+        assert!(
+            log.iter().all(|(_, e)| e.k_hat().max() < 1e-12),
+            "a false alarm"
+        );
+        assert!((est.f - 0.7).abs() < 0.005, "f = {}", est.f);
+        assert!((est.vc - vc).norm() < 0.01, "v_c = {:?}", est.vc);
+        // with a healthy model and no current, they stay at 1 and 0
+        let (_, est) = run_with(20.0, amp, [0.0; 8], 1.0, 1.0, Vector3::zeros(), |_, u| *u);
+        assert!(
+            (est.f - 1.0).abs() < 0.01 && est.vc.norm() < 0.02,
+            "{} {:?}",
+            est.f,
+            est.vc
+        );
     }
 
     const LOST_FOR_TESTS: f64 = super::super::LOST;
