@@ -794,7 +794,25 @@ def _vec(v: Any, n: int, name: str) -> Array:
     return a.copy()
 
 
-class BacksteppingController:
+class _Law:
+    """What the three controllers below share: the nominal model, B (n x m) and its
+    pseudo-inverse B+ = B^T (B B^T)^-1, the control interval dt [s] and the thruster limits."""
+
+    def __init__(self, nominal: Fossen6 | Yaw1, B: Array, dt: float,
+                 limits: dict[str, Any]) -> None:
+        self.nominal = nominal
+        n = int(nominal.n_dof)
+        self.n = n
+        self.B = np.asarray(B, dtype=float)
+        if self.B.ndim != 2 or self.B.shape[0] != n:
+            raise ValueError(f"B: expected shape ({n}, m), got {self.B.shape}")
+        self.m = self.B.shape[1]
+        self.B_pinv = self.B.T @ np.linalg.inv(self.B @ self.B.T)
+        self.dt = float(dt)
+        self.limits = limits
+
+
+class BacksteppingController(_Law):
     """Backstepping region-tracking FTC (Eq. 3, 9, 10, 13, 15, 19, 20, 22, 24).
 
     ``settings`` keys: ``eps1`` (n) [m or rad], ``eps2`` (n) [m/s or rad/s], ``g1``, ``g2``, ``k``
@@ -814,16 +832,8 @@ class BacksteppingController:
         limits: dict[str, Any],
         eta_d0: Array | None = None,
     ) -> None:
-        self.nominal = nominal
-        n = int(nominal.n_dof)
-        self.n = n
-        self.B = np.asarray(B, dtype=float)
-        if self.B.ndim != 2 or self.B.shape[0] != n:
-            raise ValueError(f"B: expected shape ({n}, m), got {self.B.shape}")
-        self.m = self.B.shape[1]
-        self.dt = float(dt)
-        self.limits = limits
-
+        super().__init__(nominal, B, dt, limits)
+        n = self.n
         s = settings
         self.eps1 = _vec(s["eps1"], n, "eps1")
         self.eps2 = _vec(s["eps2"], n, "eps2")
@@ -850,7 +860,6 @@ class BacksteppingController:
 
         self.Mhat = nominal.mass_matrix()
         self.Minv_hat = np.linalg.inv(self.Mhat)
-        self.B_pinv = self.B.T @ np.linalg.inv(self.B @ self.B.T)
 
         self.rho = np.zeros((4, n))
         self.eta_R = np.zeros(n)
@@ -1038,7 +1047,7 @@ def trajectory_derivatives(
     return p, (pp - pm) / (2.0 * h), (pp - 2.0 * p + pm) / (h * h)
 
 
-class RegionPotentialController:
+class RegionPotentialController(_Law):
     """Region-potential-function controller (Li et al. 2010; Ismail et al. 2014), §5.1.3.
 
     With the tracking error ``d_eta = eta - eta_d`` and the region ``f_i = d_eta_i^2 - eps_i^2
@@ -1070,11 +1079,7 @@ class RegionPotentialController:
         limits: dict[str, Any],
         trajectory: Callable[[float], Array],
     ) -> None:
-        self.nominal = nominal
-        self.B = np.asarray(B, dtype=float)
-        self.B_pinv = self.B.T @ np.linalg.inv(self.B @ self.B.T)
-        self.dt = float(dt)
-        self.limits = limits
+        super().__init__(nominal, B, dt, limits)
         self.trajectory = trajectory
         self.eps = _vec(settings["eps"], 6, "eps")
         self.kp = _vec(settings["kp"], 6, "kp")
@@ -1136,7 +1141,7 @@ class RegionPotentialController:
         return out
 
 
-class ComputedTorqueController:
+class ComputedTorqueController(_Law):
     """Computed torque with PD feedback on the paper's reference model (Eq. 9).
 
     ``e = eta - eta_R``, ``e_dot = J nu - eta_R_dot``, ``a = eta_R_ddot - K_d e_dot - K_p e``
@@ -1156,13 +1161,8 @@ class ComputedTorqueController:
         dt: float,
         limits: dict[str, Any],
     ) -> None:
-        self.nominal = nominal
-        n = int(nominal.n_dof)
-        self.n = n
-        self.B = np.asarray(B, dtype=float)
-        self.B_pinv = self.B.T @ np.linalg.inv(self.B @ self.B.T)
-        self.dt = float(dt)
-        self.limits = limits
+        super().__init__(nominal, B, dt, limits)
+        n = self.n
         self.kp = _vec(settings["kp"], n, "kp")
         self.kd = _vec(settings["kd"], n, "kd")
         self.omega_n = float(settings["omega_n"])
