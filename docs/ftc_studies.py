@@ -65,36 +65,41 @@ DETECTORS = {"thruster_feedback": "thruster_feedback", "motion": "motion",
                  auvftc.FaultEstimation(kind="motion", excitation=0.0)}
 
 
+def detection_runs(base, n: int, seed: int, time_scale: float = 1.0):
+    """n draws of (model factor 0.5-1.0, current seed) on `base`: a fault-free run (a false
+    alarm is k_hat > 0.3 on some thruster for over 1 s), then a total failure of a random
+    thruster at a random onset in 10-90 s x `time_scale` (isolation: k_hat > 0.8).
+    Returns (false-alarm rate, isolation times (s, inf if never), failed thrusters)."""
+    rng = np.random.default_rng(seed)
+    fa, iso, who = 0, [], []
+    for _ in range(n):
+        sc = base.replace(uncertainty=float(rng.uniform(0.5, 1.0)),
+                          seed=int(rng.integers(0, 2**31)))
+        r = auvftc.simulate(sc)
+        steps = int(round(1.0 / sc.dt))
+        fa += any(longest_run(r.k_hat[:, j] > 0.3) > steps for j in range(r.k_hat.shape[1]))
+        th, onset = int(rng.integers(0, 8)), float(rng.uniform(10, 90)) * time_scale
+        r = auvftc.simulate(sc.with_fault(th, TotalFailure(onset=onset)))
+        k = int(np.searchsorted(r.t, onset))
+        hit = np.where(r.k_hat[k:, th] > 0.8)[0]
+        iso.append(hit[0] * sc.dt if len(hit) else np.inf)
+        who.append(th)
+    return fa / n, np.array(iso), np.array(who)
+
+
 def detection(n: int = 200, seed: int = 5):
-    """False alarms on fault-free runs and isolation times of total failures, per estimator:
-    a false alarm is k_hat > 0.3 on some thruster for over 1 s; isolation is k_hat > 0.8.
+    """False alarms on fault-free runs and isolation times of total failures, per estimator
+    (`detection_runs` on ellipse-case1 with the robust guidance, 120 s).
     Returns {name: (false-alarm rate, isolation times (s, inf if never), failed thrusters)}."""
     base = auvftc.paper_scenario("ellipse-case1").robust().replace(t_final=120.0)
-    out = {}
-    for name, est in DETECTORS.items():
-        rng = np.random.default_rng(seed)
-        fa, iso, who = 0, [], []
-        for _ in range(n):
-            unc, s_run = float(rng.uniform(0.5, 1.0)), int(rng.integers(0, 2**31))
-            sc = base.replace(uncertainty=unc, seed=s_run, fault_estimation=est)
-            r = auvftc.simulate(sc)
-            if any(longest_run(r.k_hat[:, j] > 0.3) > 100 for j in range(8)):
-                fa += 1
-            th, onset = int(rng.integers(0, 8)), float(rng.uniform(10, 90))
-            r = auvftc.simulate(sc.with_fault(th, TotalFailure(onset=onset)))
-            k = int(np.searchsorted(r.t, onset))
-            hit = np.where(r.k_hat[k:, th] > 0.8)[0]
-            iso.append(hit[0] * sc.dt if len(hit) else np.inf)
-            who.append(th)
-        out[name] = (fa / n, np.array(iso), np.array(who))
-    return out
+    return {name: detection_runs(base.replace(fault_estimation=est), n, seed)
+            for name, est in DETECTORS.items()}
 
 
 def vehicle_detection(n: int = 100, seed: int = 5):
-    """`motion` (its defaults) on the preset vehicles' scaled ellipse (docs/vehicles.md): false
-    alarms in n fault-free runs, and the isolation time of a total failure of a random
-    thruster at a random onset (the scaled 10-90 s) in each. Returns {vehicle: (false-alarm
-    rate, isolation times (s, inf if never), time scale)}."""
+    """`motion` (its defaults) on the preset vehicles' scaled ellipse (docs/vehicles.md),
+    `detection_runs` with the onsets scaled to the vehicle's time. Returns {vehicle:
+    (false-alarm rate, isolation times (s, inf if never), time scale)}."""
     from auvftc import vehicles
 
     out = {}
@@ -103,20 +108,8 @@ def vehicle_detection(n: int = 100, seed: int = 5):
         ts = vehicles.scaled_settings(m)["similarity"].time
         base = vehicles.ellipse_scenario(m).replace(t_final=120.0 * ts, allocation="constrained",
                                                     fault_estimation="motion")
-        rng = np.random.default_rng(seed)
-        fa, iso = 0, []
-        for _ in range(n):
-            sc = base.replace(uncertainty=float(rng.uniform(0.5, 1.0)),
-                              seed=int(rng.integers(0, 2**31)))
-            r = auvftc.simulate(sc)
-            steps = int(round(1.0 / sc.dt))
-            fa += any(longest_run(r.k_hat[:, j] > 0.3) > steps for j in range(8))
-            th, onset = int(rng.integers(0, 8)), float(rng.uniform(10, 90)) * ts
-            r = auvftc.simulate(sc.with_fault(th, TotalFailure(onset=onset)))
-            k = int(np.searchsorted(r.t, onset))
-            hit = np.where(r.k_hat[k:, th] > 0.8)[0]
-            iso.append(hit[0] * sc.dt if len(hit) else np.inf)
-        out[m.name] = (fa / n, np.array(iso), ts)
+        fa, iso, _ = detection_runs(base, n, seed, ts)
+        out[m.name] = (fa, iso, ts)
     return out
 
 

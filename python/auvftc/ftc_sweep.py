@@ -47,11 +47,12 @@ CONFIGS: Dict[str, Dict[str, Any]] = {
 MAIN: Tuple[str, ...] = tuple(CONFIGS)
 # every other allocator with each estimation (``auvftc ftc-sweep --all``); appended, so that a
 # configuration's draws (its cell seeds follow its position here) do not move
-for _alloc in ("pseudo_inverse", "weighted"):
-    for _est, _label in (("none", "none"), ("motion", "motion"),
-                         ("thruster_feedback", "thruster_feedback"),
-                         ("oracle", "ORACLE (true faults, upper bound)")):
-        CONFIGS[f"{_alloc} + {_label}"] = {"allocation": _alloc, "fault_estimation": _est}
+CONFIGS.update({
+    f"{alloc} + {label}": {"allocation": alloc, "fault_estimation": est}
+    for alloc in ("pseudo_inverse", "weighted")
+    for est, label in (("none", "none"), ("motion", "motion"),
+                       ("thruster_feedback", "thruster_feedback"),
+                       ("oracle", "ORACLE (true faults, upper bound)"))})
 
 #: Fault kinds: name -> (profile at onset 0, extra dispersions on the thruster's profile).
 KINDS: Tuple[str, ...] = ("total", "stuck 0", "stuck +25%", "stuck -25%", "loss 0.5-0.95")

@@ -151,10 +151,9 @@ pub struct MotionEstimator<const N: usize, const M: usize, V: Vehicle<N>> {
     bias_rate: f64,
     warmup: f64,
     n_prev: Option<SVector<f64, N>>,
-    /// No isolation before this time (s): the refractory period after the last one.
-    quiet_until: f64,
-    /// No isolation at all before this time (s), not even a deeper one.
-    deepen_from: f64,
+    /// Time (s) of the last isolation (−∞ before the first): no other thruster is isolated
+    /// for [`REFRACTORY`] s after it, and none at all for [`DEEPEN_DELAY`] s.
+    isolated_at: f64,
     /// What each lost thruster still delivers (N), tracked after isolation.
     track: SVector<f64, M>,
     /// Running mean of |r|² over fault-free intervals, and its forgetting factor.
@@ -210,8 +209,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             fast_time: 0.0,
             fast_sum: 0.0,
             fast_n: 0,
-            quiet_until: 0.0,
-            deepen_from: 0.0,
+            isolated_at: f64::NEG_INFINITY,
             suspect: false,
             suspect_time: 0.0,
             estimate: FaultEstimate::healthy(),
@@ -380,12 +378,12 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         } else {
             0.0
         };
-        if t1 < self.warmup || t1 < self.deepen_from || M < 2 {
+        if t1 < self.warmup || t1 < self.isolated_at + DEEPEN_DELAY || M < 2 {
             return;
         }
         // within the refractory period only a thruster latched with a partial loss can be
         // isolated again, deeper (see [`DEEPEN_DELAY`])
-        let refractory = t1 < self.quiet_until;
+        let refractory = t1 < self.isolated_at + REFRACTORY;
         let mut isolate = None;
         for j in 0..M {
             let share = if self.latched[j] {
@@ -416,8 +414,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             self.estimate.stuck_thrust[j] = 0.0;
             // fresh hypotheses on top of the new belief; no other thruster is isolated during
             // the transient that the reconfiguration itself causes
-            self.quiet_until = t1 + REFRACTORY;
-            self.deepen_from = t1 + DEEPEN_DELAY;
+            self.isolated_at = t1;
             self.hyp = [[0.0; 5]; M];
             self.s_rr = 0.0;
             self.held = [0.0; M];
@@ -434,7 +431,10 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
     /// and tracked as a lost thruster is. Returns true when it isolated.
     fn fast_step(&mut self, t1: f64, r: &SVector<f64, N>, ubar: &SVector<f64, M>, dt: f64) -> bool {
         let rr = r.dot(r);
-        let armed = t1 >= self.warmup && t1 >= self.quiet_until && M >= 2 && self.rr_mean > 0.0;
+        let armed = t1 >= self.warmup
+            && t1 >= self.isolated_at + REFRACTORY
+            && M >= 2
+            && self.rr_mean > 0.0;
         let mut best = (usize::MAX, 0.0f64, 0.0f64);
         let mut second = 0.0f64;
         if armed && rr >= FAST_RATIO * self.rr_mean {
@@ -493,8 +493,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         self.estimate.effectiveness[j] = 0.0;
         self.estimate.stuck[j] = stuck;
         self.estimate.stuck_thrust[j] = self.track[j];
-        self.quiet_until = t1 + REFRACTORY;
-        self.deepen_from = t1 + DEEPEN_DELAY;
+        self.isolated_at = t1;
         self.hyp = [[0.0; 5]; M];
         self.s_rr = 0.0;
         self.held = [0.0; M];
