@@ -59,9 +59,11 @@ def test_example_toml_scenario_runs():
     assert isinstance(sc.faults[2], auvftc.Stuck) and isinstance(sc.faults[0], auvftc.Eq27)
     assert sc.current.onset == 10.0 and sc.current.enabled
     r = auvftc.simulate(sc)
-    assert r.finished
+    # the paper's form holds z1 in its region but rolls the vehicle past ±60°: capsized
+    assert r.status == "capsized" and r.status.quantity == "roll", r.status
+    assert r.status.t == pytest.approx(35.69) and r.summary["capsize_time"] == r.status.t
     assert np.all(r.u_applied[r.t >= 30.0, 2] == 0.0)
-    assert r.summary["in_region_after"], r.summary["max_abs_z1_after"]
+    assert not r.summary["in_region_after"] and not r.summary["e_in_region_after"]
     assert np.all(r.current[r.t < 10.0] == 0.0)
 
 

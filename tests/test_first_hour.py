@@ -273,13 +273,17 @@ def test_an_unknown_scenario_to_print_writes_nothing_to_stdout(tmp_path):
 def test_the_simulate_summary_shows_e_before_z1(tmp_path):
     res = cli("simulate", str(ROOT / "examples" / "thruster3_stuck.toml"), "--no-plot",
               "--out", "o", cwd=tmp_path)
-    assert res.returncode == 0, res.stderr
+    # the paper's form loses the vehicle: it rolls past ±60° and the run stops (exit 1)
+    assert res.returncode == 1, res.stderr
     lines = res.stdout.splitlines()
+    assert "capsized at t = 35.69 s: roll 60.4° left its range ±60.0°" in lines[0], lines[0]
     e = next(i for i, s in enumerate(lines) if s.startswith("  max |e|"))
     z1 = next(i for i, s in enumerate(lines) if s.startswith("  max |z1|"))
     assert e < z1
-    assert re.search(r"x 16\.\d+ m", lines[e]), lines[e]  # e is far outside: the run drifted
+    assert re.search(r"roll 1\.0\d+ rad", lines[e]), lines[e]  # e is far outside in roll
     assert lines[e + 1].endswith(": no") and "z1 in region" in lines[z1 + 1]
+    att = next(s for s in lines if s.startswith("  attitude:"))
+    assert "max |roll| 60.4°" in att and att.endswith("capsized at t = 35.69 s"), att
 
 
 # -- 4, 12. [[faults]]: no entry dropped; errors name the entry's position and `base` ---------
@@ -563,7 +567,9 @@ def test_a_law_without_reference_model_gets_e_labelled_as_e():
 def test_a_clipped_error_axis_is_marked_with_the_largest_value():
     from auvftc.plots import figure_z1
 
-    r = auvftc.simulate(auvftc.Scenario.from_toml(ROOT / "examples" / "thruster3_stuck.toml"))
+    # the paper's form rolls past ±60° at 35.7 s; run on past the capsize, it drifts 16.7 m
+    sc = auvftc.Scenario.from_toml(ROOT / "examples" / "thruster3_stuck.toml")
+    r = auvftc.simulate(sc.replace(attitude_limits=auvftc.AttitudeLimits(stop=False)))
     texts = [t for t in _texts(figure_z1(r)) if "clipped" in t]
     assert texts and any(re.search(r"e clipped at ±0\.8 m \(max \|e\| = 16\.7 m\)", t)
                          for t in texts), texts

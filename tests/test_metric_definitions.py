@@ -164,6 +164,45 @@ def test_navigation_and_saturation_metrics(run):
     assert s["saturated_steps"] == int(at.sum()), name
 
 
+def test_attitude_metrics(run):
+    name, sc, r = run
+    s = r.summary
+    assert _same(s["max_abs_roll"], float(np.abs(_ssa(r.eta[:, 3])).max())), name
+    assert s["max_abs_pitch"] == np.abs(r.eta[:, 4]).max(), name
+    assert math.isnan(s["capsize_time"]), name  # these runs stay upright
+
+
+def _rolled(stop: bool) -> auvftc.Result:
+    """A run commanded to roll to 67°: it settles near 63°, past the default ±60°."""
+    sc = _pipelines()["robust"].replace(
+        trajectory=auvftc.Constant(value=(0, 0, 0, math.radians(67.0), 0, 0)), t_final=20.0,
+        attitude_limits=auvftc.AttitudeLimits(stop=stop))
+    return auvftc.simulate(sc)
+
+
+def test_capsize_time_is_the_first_step_past_the_range():
+    r = _rolled(stop=False)
+    assert r.finished
+    s = r.summary
+    past = np.abs(_ssa(r.eta[:, 3])) > math.radians(60.0)
+    first = float(r.t[np.flatnonzero(past)[0]])
+    assert s["capsize_time"] == first
+    assert _same(s["max_abs_roll"], float(np.abs(_ssa(r.eta[:, 3])).max()))
+    assert s["max_abs_roll"] > math.radians(60.0)
+    # a capsize anywhere in the run is never a success, even with e in the region
+    assert not s["e_in_region_after"] and not s["in_region_after"]
+    assert not s["e_recovered"] and not s["z1_recovered"]
+    stopped = _rolled(stop=True)
+    assert stopped.status == "capsized" and stopped.status.quantity == "roll"
+    # the check follows the integration step: the run stops one interval after the last
+    # logged state inside the range, at the state that left it
+    assert stopped.status.t == pytest.approx(first, abs=1e-9)
+    assert stopped.summary["capsize_time"] == stopped.status.t
+    assert abs(stopped.status.value) > math.radians(60.0) >= np.abs(
+        _ssa(stopped.eta[:, 3])).max()
+    assert stopped.summary["max_abs_roll"] == abs(stopped.status.value)
+
+
 def test_every_summary_metric_is_checked(run):
     """A metric added to the summary must be added to these checks."""
     _, _, r = run
@@ -174,5 +213,6 @@ def test_every_summary_metric_is_checked(run):
         "energy_abs32", "energy_sq", "max_abs_u_cmd", "max_abs_u", "max_abs_u_applied",
         "constraint_active_steps", "u_limit_violations", "degraded_steps", "max_unattainable",
         "nav_error_rms", "max_abs_nav_error", "nu_nav_error_rms", "saturated_steps",
+        "max_abs_roll", "max_abs_pitch", "capsize_time",
     }
     assert set(r.summary) == checked

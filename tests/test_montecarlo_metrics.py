@@ -166,7 +166,7 @@ def test_every_summary_field_reaches_the_tables(study, singles, tmp_path):
 
 
 def test_the_rates_follow_the_columns(study, singles):
-    valid = np.isin(study.status, ["finished", "diverged"])
+    valid = np.isin(study.status, ["finished", "diverged", "capsized"])
     n = valid.sum()
     a = study.arrays
 
@@ -181,6 +181,8 @@ def test_the_rates_follow_the_columns(study, singles):
     assert study.physical_divergence_rate == frac(study.diverged_kind == "physical")
     assert (study.numerical_blowup_rate + study.physical_divergence_rate
             == pytest.approx(study.divergence_rate))
+    assert study.capsize_rate == frac((study.status == "capsized")
+                                      | np.isfinite(a["capsize_time"]))
     # ... and so the single runs
     rs = list(singles.values())
     assert study.e_success_rate == np.mean([r.summary["e_in_region_after"] for r in rs])
@@ -188,6 +190,7 @@ def test_the_rates_follow_the_columns(study, singles):
         [r.summary["z1_recovered"] and r.summary["e_recovered"] for r in rs])
     assert study.numerical_blowup_rate == np.mean(
         [r.status_info.get("kind") == "numerical" for r in rs])
+    assert study.capsize_rate == np.mean([r.status == "capsized" for r in rs])
     summ = study.summary()
     for k, v in study.rates().items():
         assert summ[k] == v, k

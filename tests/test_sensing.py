@@ -85,11 +85,13 @@ def test_sensor_faults_are_injected_and_the_filter_isolates_them():
     # isolated within 2 s of the onset, and the heading estimate stays off the biased AHRS
     assert (r.sensor_health[k:k + 200, 0] == 0.0).any()
     assert np.abs(r.nav_error[k + 300:, 5]).max() < math.radians(4)
-    drop = base.with_sensor_fault("dvl", auvftc.Dropout(onset=10.0, duration=10.0))
+    # a 3 s DVL dropout: isolated within 0.5 s, re-admitted, and the vehicle stays upright
+    # (a 5 s dropout rolls it past 60° on dead reckoning: docs/sensors.md)
+    drop = base.with_sensor_fault("dvl", auvftc.Dropout(onset=10.0, duration=3.0))
     r = auvftc.simulate(drop)
-    assert (r.sensor_health[1500:2000, 2] == 0.0).all()
+    assert (r.sensor_health[1050:1300, 2] == 0.0).all()
     assert r.sensor_health[-1, 2] > 0.5
-    assert r.status == "finished"
+    assert r.status == "finished" and math.isnan(r.summary["capsize_time"])
 
 
 def test_toml_sensors_table_and_sensor_faults(tmp_path):

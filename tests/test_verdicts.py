@@ -165,7 +165,11 @@ def test_sensitivity_paper_cell_is_the_paper_scenario(entries):
     by = {e["name"]: e for e in entries}
     for run in ("ellipse-case2", "eight-case2-small"):
         sc = S.case_scenario(run, 0.01, "per-step", True, 0.7, "applied_bound")
-        assert sc.to_dict() == auvftc.paper_scenario(run).to_dict()
+        # the same scenario, but a capsize is flagged rather than stopping the run (the study
+        # measures where the law itself diverges)
+        assert sc.attitude_limits.stop is False
+        assert sc.replace(attitude_limits=auvftc.AttitudeLimits()).to_dict() == \
+            auvftc.paper_scenario(run).to_dict()
         assert sc.current.w_var == 1.0 and sc.current.noise == "per_step"
         row = S.run_case(S.Case(run, 0.01, "per-step", True, 0.7, "applied_bound"))
         assert row["max_z1_x"] == by[run]["max_abs_z1_after_10s"][0]

@@ -33,6 +33,7 @@ from .plant import Plant, VecPlant, builtin_controller, monte_carlo_with_control
 from .results import OpenLoopResult, Result, Status, simulate, simulate_open_loop
 from .scenario import (
     Allocation,
+    AttitudeLimits,
     Backstepping,
     ComputedTorque,
     Constant,
@@ -94,7 +95,7 @@ def monte_carlo(scenario: Union[Scenario, str, Path, dict],
 
 
 __all__ = [
-    "Allocation", "FaultEstimation", "Guidance",
+    "Allocation", "AttitudeLimits", "FaultEstimation", "Guidance",
     "Backstepping", "ComputedTorque", "Constant", "ConstantLoss", "Current", "Ellipse", "Eq26",
     "Eq27", "FaultProfile", "FigureEight", "Fossen6Vehicle", "Intermittent", "InternalError",
     "MetricWarning", "FeasibilityWarning",

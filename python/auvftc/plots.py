@@ -121,11 +121,11 @@ def _stride(n: int, max_points: int = MAX_POINTS) -> int:
 def _status_text(result: Result) -> str:
     """'finished', or 'diverged at t = 4.38 s (u_cmd[0] ...)' for a run that stopped."""
     info = result.status_info
-    if result.status == "diverged":
+    if result.status in ("diverged", "capsized"):
         t = info.get("t")
         q = info.get("quantity")
         at = f" at t = {float(t):.2f} s" if t is not None else ""
-        return f"diverged{at}" + (f" ({q})" if q else "")
+        return f"{result.status.name}{at}" + (f" ({q})" if q else "")
     if result.status == "interrupted":
         return "interrupted"
     return result.status.name
@@ -143,8 +143,8 @@ def _region(result: Result) -> np.ndarray:
 
 
 def _stop_marker(ax: Any, result: Result) -> None:
-    """A red vertical line where a diverged run stopped."""
-    if result.status == "diverged" and len(result.t):
+    """A red vertical line where a diverged or capsized run stopped."""
+    if result.status in ("diverged", "capsized") and len(result.t):
         ax.axvline(float(result.t[-1]), color="red", lw=1.0, ls=":", label="stopped")
 
 

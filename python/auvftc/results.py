@@ -28,11 +28,13 @@ def _npz_path(path: Union[str, Path]) -> Path:
 
 
 class Status(str):
-    """A run's status: equal to its word ("finished", "diverged", "interrupted"), so that
-    ``r.status == "diverged"`` holds, and printed as its message, which says when and why
-    (``diverged at t = 4.38 s: u_cmd[0] (thrust command, N) = 2.2e125 left its range``).
-    ``t`` (s), ``quantity``, ``value`` and ``kind`` ("numerical"/"physical") describe a
-    divergence (None otherwise); ``info`` is the whole dict (``result.status_info``)."""
+    """A run's status: equal to its word ("finished", "diverged", "capsized", "interrupted"),
+    so that ``r.status == "diverged"`` holds, and printed as its message, which says when and
+    why (``diverged at t = 4.38 s: u_cmd[0] (thrust command, N) = 2.2e125 left its range``,
+    ``capsized at t = 41.20 s: roll 60.3° left its range ±60.0°``). ``t`` (s), ``quantity`` and
+    ``value`` describe how a run stopped (for a capsize: "roll" or "pitch", its angle in rad,
+    and ``info["limit"]``, the range it left, in rad), ``kind`` what diverged ("numerical" or
+    "physical"; None otherwise); ``info`` is the whole dict (``result.status_info``)."""
 
     info: Dict[str, Any]
 

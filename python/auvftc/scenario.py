@@ -339,6 +339,28 @@ class Current(_Data):
         return cls(onset=onset)
 
 
+def _attitude(key: str) -> Any:
+    return presets()["attitude_limits"][key]
+
+
+@checked_init
+@dataclass(frozen=True)
+class AttitudeLimits(_Data):
+    """The attitude a 6-DOF vehicle may take and still count as upright. Past |roll| >
+    `max_roll` or |pitch| > `max_pitch` (deg; roll as the smallest signed angle, so a vehicle
+    that turns over crosses it) the vehicle has capsized: with `stop` (the default) the run
+    ends with status "capsized", saying when; otherwise it runs on and the summary's
+    ``capsize_time`` (s) records when it first happened. Either way a capsized run is never a
+    success (``in_region_after``, ``e_in_region_after``, ``*_recovered`` are False), and Monte
+    Carlo counts capsizes apart from divergences (``capsize_rate``). The defaults (60°, 60°,
+    stop) hold every paper scenario (they stay within 34°); set the vehicle's own range for a
+    vehicle that may roll or pitch further by design."""
+
+    max_roll: float = field(default_factory=lambda: _attitude("max_roll"))
+    max_pitch: float = field(default_factory=lambda: _attitude("max_pitch"))
+    stop: bool = field(default_factory=lambda: _attitude("stop"))
+
+
 # ----------------------------------------------------------------------------------------------
 # Controllers
 
@@ -765,6 +787,8 @@ class Scenario(_Data):
     (``FaultEstimation``) and guidance (``Guidance``), each also given as a name
     (``sc.replace(allocation="constrained", fault_estimation="motion")``);
     recovery_window (s): the ``*_recovered`` metrics hold from the first fault onset + this.
+    attitude_limits (``AttitudeLimits``): the roll and pitch range (deg) past which the
+    vehicle has capsized (default ±60°, the run stops "capsized").
     A scenario you build gets the recommended, safe pipeline by default (``Allocation()``:
     constrained; ``FaultEstimation()``: thruster feedback; ``Guidance()``: robust), the same as
     ``scenario.robust()``; the paper's named scenarios (and TOML files whose ``base`` is one)
@@ -795,9 +819,18 @@ class Scenario(_Data):
     recovery_window: float = 15.0
     sensors: Sensors = field(default_factory=Sensors.perfect)
     sensor_faults: Tuple[Dict[str, Any], ...] = ()
+    attitude_limits: AttitudeLimits = field(default_factory=AttitudeLimits)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sensors", as_sensors(self.sensors))
+        if isinstance(self.attitude_limits, dict):
+            object.__setattr__(self, "attitude_limits", _construct(
+                AttitudeLimits, self.attitude_limits, "attitude_limits"))
+        elif not isinstance(self.attitude_limits, AttitudeLimits):
+            raise _core.ParameterError(
+                f"invalid parameter `attitude_limits` = {self.attitude_limits!r}: expected an "
+                "AttitudeLimits (e.g. auvftc.AttitudeLimits(max_roll=45.0)) or a table "
+                "[attitude_limits] with some of max_roll, max_pitch (deg), stop")
         if not isinstance(self.sensor_faults, (list, tuple)):
             raise _core.ParameterError(
                 f"invalid parameter `sensor_faults` = {self.sensor_faults!r}: expected a list "

@@ -166,6 +166,66 @@ pub struct ScenarioConfig {
     /// Sensor faults (a kit's sensors only).
     #[serde(default)]
     pub sensor_faults: Vec<SensorFault>,
+    /// The attitude range past which the vehicle counts as capsized (6 DOF only).
+    #[serde(default)]
+    pub attitude_limits: AttitudeLimitsConfig,
+}
+
+fn default_max_attitude_deg() -> f64 {
+    sim::DEFAULT_MAX_ATTITUDE_DEG
+}
+fn default_true() -> bool {
+    true
+}
+
+/// The attitude range of a scenario in degrees, as users write it (see
+/// [`sim::AttitudeLimits`]).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AttitudeLimitsConfig {
+    /// |roll| bound (deg), in (0, 180]; 180 never triggers on roll.
+    #[serde(default = "default_max_attitude_deg")]
+    pub max_roll: f64,
+    /// |pitch| bound (deg), in (0, 89] (the Euler-angle singularity at 90° stops a run anyway).
+    #[serde(default = "default_max_attitude_deg")]
+    pub max_pitch: f64,
+    /// Stop the run at the first capsize (status "capsized"); false: run on and record the
+    /// time in the summary's `capsize_time`.
+    #[serde(default = "default_true")]
+    pub stop: bool,
+}
+
+impl Default for AttitudeLimitsConfig {
+    fn default() -> Self {
+        AttitudeLimitsConfig {
+            max_roll: default_max_attitude_deg(),
+            max_pitch: default_max_attitude_deg(),
+            stop: true,
+        }
+    }
+}
+
+impl AttitudeLimitsConfig {
+    /// The limits in radians, after checking the ranges.
+    pub fn build(&self) -> Result<sim::AttitudeLimits> {
+        for (name, v, hi) in [
+            ("attitude_limits.max_roll", self.max_roll, 180.0),
+            ("attitude_limits.max_pitch", self.max_pitch, 89.0),
+        ] {
+            if !(v > 0.0 && v <= hi) {
+                return Err(AuvError::invalid(
+                    name,
+                    v,
+                    format!("an angle in degrees in (0, {hi}]"),
+                ));
+            }
+        }
+        Ok(sim::AttitudeLimits {
+            max_roll: self.max_roll.to_radians(),
+            max_pitch: self.max_pitch.to_radians(),
+            stop: self.stop,
+        })
+    }
 }
 
 /// Parse a scenario from JSON; errors name the field path (into the tagged vehicle and
@@ -491,6 +551,17 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
             "a pitch angle away from ±pi/2 (Euler ZYX singularity)",
         ));
     }
+    let attitude = c.attitude_limits.build()?;
+    if let Some((q, v, lim)) = attitude.exceeded(&eta0) {
+        return Err(AuvError::invalid(
+            format!("eta0[{}]", if q == "roll" { 3 } else { 4 }),
+            format!("{:.1}° of {q}", v.to_degrees()),
+            format!(
+                "an initial attitude inside attitude_limits (|{q}| <= {:.1}°)",
+                lim.to_degrees()
+            ),
+        ));
+    }
     let nu0 = vec_or::<N>("nu0", &c.nu0, SVector::zeros())?;
     let noise = vec_or::<N>("eta_noise_std", &c.eta_noise_std, SVector::zeros())?;
     for i in 0..N {
@@ -592,6 +663,7 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
         region: SVector::from_column_slice(&region),
         t_transient: c.t_transient,
         limits: DivergenceLimits::default(),
+        attitude,
     })
 }
 
@@ -862,6 +934,7 @@ pub fn presets_json() -> String {
             "computed_torque_beaver2": ControllerConfig::ComputedTorque(ComputedTorqueSettings::critically_damped(1, 1.5)),
         },
         "current": CurrentParams::default(),
+        "attitude_limits": AttitudeLimitsConfig::default(),
         // the paper's trajectories (the defaults of the Python dataclasses), keyed by kind
         "trajectories": {
             "ellipse": Trajectory::paper_ellipse(),

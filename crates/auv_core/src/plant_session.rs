@@ -75,6 +75,9 @@ pub struct PlantSession<const N: usize, const M: usize, V: Vehicle<N>> {
     eta_noise_std: SVector<f64, N>,
     noise_rng: ChaCha8Rng,
     pub limits: DivergenceLimits,
+    /// The attitude range past which the vehicle has capsized (the step ends the episode when
+    /// `attitude.stop`).
+    pub attitude: sim::AttitudeLimits,
     // the running state
     x: PlantState<N>,
     /// Control intervals done.
@@ -114,6 +117,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
             },
             noise_rng: sim::noise_rng(c.seed),
             limits: cl.limits,
+            attitude: cl.attitude,
             x: cl.x0,
             k: 0,
             status: Status::Finished,
@@ -234,6 +238,12 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
         if let Some(s) = sim::check_state(&self.limits, &self.x, self.t()) {
             self.status = s;
             return Ok(false);
+        }
+        if self.attitude.stop {
+            if let Some(s) = self.attitude.check(&self.x.eta, self.t()) {
+                self.status = s;
+                return Ok(false);
+            }
         }
         self.measure();
         Ok(true)

@@ -51,6 +51,7 @@ fn odin_scenario(t_final: f64) -> ScenarioConfig {
         recovery_window: 15.0,
         sensors: Default::default(),
         sensor_faults: vec![],
+        attitude_limits: Default::default(),
     }
 }
 

@@ -143,6 +143,17 @@ pub(crate) fn status_dict<'py>(py: Python<'py>, s: &Status) -> PyResult<Bound<'p
             d.set_item("value", *value)?;
             d.set_item("kind", kind.name())?;
         }
+        Status::Capsized {
+            t,
+            quantity,
+            value,
+            limit,
+        } => {
+            d.set_item("t", *t)?;
+            d.set_item("quantity", quantity)?;
+            d.set_item("value", *value)?;
+            d.set_item("limit", *limit)?;
+        }
         Status::Interrupted { t } => d.set_item("t", *t)?,
     }
     Ok(d)

@@ -2,9 +2,9 @@
 
 Run ``auvftc COMMAND --help`` for the options of a command.
 
-Exit status: 0 success; 1 a run that did not finish (diverged, interrupted) or a study that
-did not meet its claim (invalid runs, success rate below --min-success); 2 bad input (one
-line ``error: <message>`` on stderr); 130 interrupted (Ctrl-C).
+Exit status: 0 success; 1 a run that did not finish (diverged, capsized, interrupted) or a
+study that did not meet its claim (invalid runs, success rate below --min-success);
+2 bad input (one line ``error: <message>`` on stderr); 130 interrupted (Ctrl-C).
 Output: results on stdout (with --json: only JSON); progress, warnings and "saved ..." lines
 on stderr. Thrusters are numbered from 0 everywhere (CLI, plots, Python API).
 """

@@ -70,6 +70,8 @@ def _print_summary(res: MonteCarloResult, out: IO[str]) -> None:
     out.write(f"  divergence rate: {_rate(s['divergence_rate'])} (numerical blow-up "
               f"{_rate(s['numerical_blowup_rate'])}, physical "
               f"{_rate(s['physical_divergence_rate'])})\n")
+    out.write(f"  capsize rate (roll or pitch out of attitude_limits): "
+              f"{_rate(s['capsize_rate'])}\n")
     out.write(f"  {'metric (finished runs)':34s} {'mean':>11s} {'p05':>11s} {'median':>11s} "
               f"{'p95':>11s} {'max':>11s}\n")
     for name, st in s["metrics"].items():

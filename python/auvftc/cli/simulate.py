@@ -53,6 +53,14 @@ def human_summary(r: Result) -> str:
     lines.append(f"  max |z1| (z1 = eta - eta_R) {after}: {per_dof(m.get('max_abs_z1_after'))}")
     lines.append(f"  z1 in region at every step {after}: {yes('in_region_after')}; stays in "
                  f"region from t = {_fmt(m.get('time_to_enter'), ' s')} (from the start)")
+    if len(dof) == 6:
+        lim = sc.attitude_limits
+        cap = m.get("capsize_time")
+        when = (f"capsized at t = {cap:.2f} s" if isinstance(cap, float) and math.isfinite(cap)
+                else "upright throughout")
+        lines.append(f"  attitude: max |roll| {math.degrees(m['max_abs_roll']):.1f}°, max |pitch| "
+                     f"{math.degrees(m['max_abs_pitch']):.1f}° (range ±{lim.max_roll:g}° roll, "
+                     f"±{lim.max_pitch:g}° pitch): {when}")
     lines.append(f"  max |u_applied| {_fmt(m.get('max_abs_u_applied'), ' N')}, energy "
                  f"{_fmt(m.get('energy_abs32'), ' N^1.5 s')}")
     return "\n".join(lines) + "\n"

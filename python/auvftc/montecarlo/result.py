@@ -173,8 +173,9 @@ class MonteCarloResult(ArrayAccess):
 
     @property
     def valid(self) -> np.ndarray:
-        """Runs that ran to their end or diverged (not invalid, interrupted or errored)."""
-        return self._mask("finished", "diverged")
+        """Runs that ran to their end, diverged or capsized (not invalid, interrupted or
+        errored)."""
+        return self._mask("finished", "diverged", "capsized")
 
     def _rate(self, hit: np.ndarray) -> float:
         """Fraction of the valid runs where `hit` holds; NaN without valid runs."""
@@ -225,11 +226,20 @@ class MonteCarloResult(ArrayAccess):
         return self._rate(self.arrays["diverged_kind_code"]
                           == DIVERGED_KIND_NAMES.index("physical"))
 
+    @property
+    def capsize_rate(self) -> float:
+        """Fraction of the valid runs in which the vehicle capsized (its roll or pitch left
+        the scenario's ``attitude_limits``): those stopped "capsized" and, with
+        ``attitude_limits.stop = False``, those that ran on after it (a finite
+        ``capsize_time``). Counted apart from divergences; NaN without valid runs."""
+        t = np.asarray(self.arrays["capsize_time"], dtype=float)
+        return self._rate(self._mask("capsized") | np.isfinite(t))
+
     def rates(self) -> dict[str, float]:
         """Every rate above, by name."""
         return {k: getattr(self, k) for k in (
             "success_rate", "e_success_rate", "recovered_rate", "divergence_rate",
-            "numerical_blowup_rate", "physical_divergence_rate")}
+            "numerical_blowup_rate", "physical_divergence_rate", "capsize_rate")}
 
     # --- statistics ----------------------------------------------------------------------
     def metric_columns(self) -> dict[str, np.ndarray]:
@@ -375,7 +385,7 @@ class MonteCarloResult(ArrayAccess):
         fig.suptitle(
             f"{self.scenario.name}: {self.n_runs} runs (seed {self.seed}), success "
             f"{self.success_rate:.2%}, finished {c['finished']}, diverged {c['diverged']}, "
-            f"invalid {c['invalid']}", fontsize=11)
+            f"capsized {c['capsized']}, invalid {c['invalid']}", fontsize=11)
         fig.tight_layout()
         path = Path(out)
         with _atomic.atomic_path(path, suffix=".png") as tmp:

@@ -115,8 +115,11 @@ def case_scenario(run: str, T: float, noise: str, adjust: bool, factor: float, v
             cur = cur.replace(noise="white", w_var=WHITE_INTENSITY)
     substeps = max(1, math.ceil(T / PLANT_STEP_MAX - 1e-9))
     ctrl = sc.controller.replace(adjust=bool(adjust), fault_compensation=variant)
+    # the study measures where the paper's law diverges: a capsize is flagged (the run is not
+    # in region) but does not stop the run, so that each divergence time is the law's own
     sc = sc.replace(dt=float(T), substeps=substeps, current=cur, uncertainty=float(factor),
-                    controller=ctrl)
+                    controller=ctrl,
+                    attitude_limits=sc.attitude_limits.replace(stop=False))
     if t_final is not None:
         sc = sc.replace(t_final=float(t_final))
     return sc

@@ -32,12 +32,20 @@ pub enum RunStatus {
     Interrupted = 3,
     /// A bug in the core (a panic) during this run.
     Error = 4,
+    /// The vehicle's attitude left its range (see the run's message and `capsize_time`).
+    Capsized = 5,
 }
 
 impl RunStatus {
     /// Names in the order of the codes.
-    pub const NAMES: [&'static str; 5] =
-        ["finished", "diverged", "invalid", "interrupted", "error"];
+    pub const NAMES: [&'static str; 6] = [
+        "finished",
+        "diverged",
+        "invalid",
+        "interrupted",
+        "error",
+        "capsized",
+    ];
 
     /// The name of the status.
     pub fn name(self) -> &'static str {
@@ -131,6 +139,12 @@ impl RunRecord {
                 RunStatus::Diverged,
                 *t,
                 Some(*kind),
+                Some(s.status.message()),
+            ),
+            Status::Capsized { .. } => (
+                RunStatus::Capsized,
+                f64::NAN,
+                None,
                 Some(s.status.message()),
             ),
             Status::Interrupted { .. } => (RunStatus::Interrupted, f64::NAN, None, None),

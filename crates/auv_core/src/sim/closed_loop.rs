@@ -4,7 +4,7 @@
 use super::log::{closed_loop_columns, Log};
 use super::recorder::{Recorder, StepSignals, Summary};
 use super::status::{
-    attitude_context, check_state, diverged_from_error, first_bad, DivergenceKind,
+    attitude_context, check_state, diverged_from_error, first_bad, AttitudeLimits, DivergenceKind,
     DivergenceLimits, Status,
 };
 use crate::actuation::dynamics::ThrusterDynamics;
@@ -59,6 +59,9 @@ pub struct ClosedLoop<const N: usize, const M: usize, V: Vehicle<N>> {
     /// The law reads the true state exactly (perfect sensing, no noise).
     pub exact_sensing: bool,
     pub limits: DivergenceLimits,
+    /// The attitude range past which the vehicle has capsized (a verdict, see
+    /// [`AttitudeLimits`]).
+    pub attitude: AttitudeLimits,
 }
 
 impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
@@ -129,6 +132,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             recovery_from,
             dt,
             self.exact_sensing,
+            self.attitude,
         );
         let mut x = self.x0;
         // applied thrust (true), and the thrust the allocator expects from healthy thrusters
@@ -274,6 +278,12 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             if let Some(s) = self.check_state(&x, t + dt) {
                 status = s;
                 break;
+            }
+            if self.attitude.stop {
+                if let Some(s) = self.attitude.check(&x.eta, t + dt) {
+                    status = s;
+                    break;
+                }
             }
         }
         Ok(rec.finish(status, steps, n_steps))

@@ -24,4 +24,6 @@ pub use log::{closed_loop_columns, open_loop_columns, Log, LOG_HINT};
 pub use open_loop::open_loop;
 pub use recorder::{Recorder, StepSignals, Summary};
 pub(crate) use status::{check_state, diverged_from_error};
-pub use status::{DivergenceKind, DivergenceLimits, Status};
+pub use status::{
+    AttitudeLimits, DivergenceKind, DivergenceLimits, Status, DEFAULT_MAX_ATTITUDE_DEG,
+};

@@ -5,7 +5,7 @@
 //! are computed on the true state; the navigation error η̂ − η, ν̂ − ν has its own.
 
 use super::log::Log;
-use super::status::Status;
+use super::status::{AttitudeLimits, Status};
 use crate::control::ControlOutput;
 use crate::estimation::FaultEstimate;
 use crate::guidance::wrap_error;
@@ -81,6 +81,13 @@ pub struct Summary {
     /// Steps where some thruster's applied thrust sat on the edge of its amplitude/rate
     /// window (Eq. 22, within 1e-9 N): the thrusters at their limit.
     pub saturated_steps: usize,
+    /// max over the run of |roll| as the smallest signed angle (rad); NaN without roll.
+    pub max_abs_roll: f64,
+    /// max over the run of |pitch| (rad); NaN without pitch.
+    pub max_abs_pitch: f64,
+    /// The first time (s) the attitude left its range (the run capsized), NaN if it never
+    /// did. Every success flag above requires NaN here.
+    pub capsize_time: f64,
 }
 }
 
@@ -200,6 +207,10 @@ pub struct Recorder<const N: usize, const M: usize> {
     nu_sq: SVector<f64, N>,
     count: usize,
     saturated: usize,
+    attitude: AttitudeLimits,
+    max_roll: f64,
+    max_pitch: f64,
+    capsize_time: f64,
 }
 
 impl<const N: usize, const M: usize> Recorder<N, M> {
@@ -216,6 +227,7 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
         recovery_from: f64,
         dt: f64,
         exact: bool,
+        attitude: AttitudeLimits,
     ) -> Self {
         Recorder {
             log,
@@ -244,6 +256,10 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             nu_sq: SVector::zeros(),
             count: 0,
             saturated: 0,
+            attitude,
+            max_roll: 0.0,
+            max_pitch: 0.0,
+            capsize_time: f64::NAN,
         }
     }
 
@@ -280,6 +296,13 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             * dt;
         self.e2 += applied.norm_squared() * dt;
         let x = s.truth;
+        if N == 6 {
+            self.max_roll = self.max_roll.max(crate::guidance::ssa(x.eta[3]).abs());
+            self.max_pitch = self.max_pitch.max(x.eta[4].abs());
+            if self.capsize_time.is_nan() && self.attitude.exceeded(&x.eta).is_some() {
+                self.capsize_time = t;
+            }
+        }
         let err = wrap_error(x.eta - s.eta_d, true);
         // the navigation error, and z1 on the true state: z1 + (η − η̂)
         let nav_err = wrap_error(s.nav.eta - x.eta, true);
@@ -348,7 +371,28 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
     /// and the log.
     pub fn finish(self, status: Status, steps: usize, n_steps: usize) -> (Summary, Option<Log>) {
         let dt = self.dt;
+        let (mut max_roll, mut max_pitch) = (self.max_roll, self.max_pitch);
+        let capsize_time = match &status {
+            // the state that stopped the run (at t, after the last recorded step)
+            Status::Capsized {
+                t, quantity, value, ..
+            } => {
+                if quantity == "roll" {
+                    max_roll = max_roll.max(value.abs());
+                } else {
+                    max_pitch = max_pitch.max(value.abs());
+                }
+                if self.capsize_time.is_nan() {
+                    *t
+                } else {
+                    self.capsize_time
+                }
+            }
+            _ => self.capsize_time,
+        };
         let finished = status == Status::Finished;
+        // success needs the run finished and upright throughout
+        let ok = finished && capsize_time.is_nan();
         let t_end = n_steps as f64 * dt;
         let after_count = self.after_count;
         let frac = |c: usize| {
@@ -369,7 +413,7 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             max_abs_z1_after: z1m.max_vec(after_count),
             region: self.region.iter().cloned().collect(),
             in_region_fraction: frac(z1m.in_count),
-            in_region_after: finished && after_count > 0 && z1m.in_count == after_count,
+            in_region_after: ok && after_count > 0 && z1m.in_count == after_count,
             time_to_enter: z1m.time_to_enter(finished, t_end, dt),
             energy_abs32: self.e32,
             energy_sq: self.e2,
@@ -380,7 +424,7 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             constraint_active_steps: self.active,
             max_abs_e_after: em.max_vec(after_count),
             e_in_region_fraction: frac(em.in_count),
-            e_in_region_after: finished && after_count > 0 && em.in_count == after_count,
+            e_in_region_after: ok && after_count > 0 && em.in_count == after_count,
             e_time_to_enter: em.time_to_enter(finished, t_end, dt),
             fault_onset: if self.fault_onset.is_finite() {
                 self.fault_onset
@@ -388,14 +432,17 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
                 f64::NAN
             },
             recovery_from,
-            z1_recovered: finished && recovery_from < t_end && z1m.recovery_ok,
-            e_recovered: finished && recovery_from < t_end && em.recovery_ok,
+            z1_recovered: ok && recovery_from < t_end && z1m.recovery_ok,
+            e_recovered: ok && recovery_from < t_end && em.recovery_ok,
             degraded_steps: self.degraded_steps,
             max_unattainable: self.max_unatt,
             nav_error_rms: rms(&self.nav_sq),
             max_abs_nav_error: self.nav_max.iter().cloned().collect(),
             nu_nav_error_rms: rms(&self.nu_sq),
             saturated_steps: self.saturated,
+            max_abs_roll: if N == 6 { max_roll } else { f64::NAN },
+            max_abs_pitch: if N == 6 { max_pitch } else { f64::NAN },
+            capsize_time,
             status,
         };
         (summary, self.log)

@@ -1,5 +1,6 @@
-//! How a run ends: its [`Status`] (finished, diverged — numerically or physically — or
-//! interrupted), the [`DivergenceLimits`] past which a run stops, and the checks the loops run
+//! How a run ends: its [`Status`] (finished, diverged — numerically or physically —,
+//! capsized, or interrupted), the [`DivergenceLimits`] past which a run stops, the
+//! [`AttitudeLimits`] past which a vehicle counts as capsized, and the checks the loops run
 //! after every step.
 
 use crate::error::AuvError;
@@ -20,6 +21,15 @@ pub enum Status {
         quantity: String,
         value: f64,
         kind: DivergenceKind,
+    },
+    /// Stopped at time `t` because the vehicle's attitude left its physical range
+    /// ([`AttitudeLimits`]): `quantity` is "roll" or "pitch", `value` its angle at `t` (rad,
+    /// roll as the smallest signed angle) and `limit` the range it left (±rad).
+    Capsized {
+        t: f64,
+        quantity: String,
+        value: f64,
+        limit: f64,
     },
     /// Stopped at time `t` on request (Ctrl-C).
     Interrupted { t: f64 },
@@ -48,11 +58,12 @@ impl DivergenceKind {
 }
 
 impl Status {
-    /// "finished", "diverged" or "interrupted".
+    /// "finished", "diverged", "capsized" or "interrupted".
     pub fn name(&self) -> &'static str {
         match self {
             Status::Finished => "finished",
             Status::Diverged { .. } => "diverged",
+            Status::Capsized { .. } => "capsized",
             Status::Interrupted { .. } => "interrupted",
         }
     }
@@ -70,8 +81,80 @@ impl Status {
                 }
                 None => format!("diverged at t = {t:.2} s: {quantity} = {value:e} left its range"),
             },
+            Status::Capsized {
+                t,
+                quantity,
+                value,
+                limit,
+            } => format!(
+                "capsized at t = {t:.2} s: {quantity} {:.1}° left its range ±{:.1}°",
+                value.to_degrees(),
+                limit.to_degrees()
+            ),
             Status::Interrupted { t } => format!("interrupted at t = {t:.2} s"),
         }
+    }
+}
+
+/// The attitude a vehicle may take and still count as upright: past |roll| > `max_roll` or
+/// |pitch| > `max_pitch` it has capsized (a verdict on the run, not a numerical limit). Roll
+/// is measured as the smallest signed angle, so a vehicle that turns over crosses the range
+/// on its way round. Only 6-DOF runs have an attitude.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct AttitudeLimits {
+    /// |φ| bound (rad); default 60°.
+    pub max_roll: f64,
+    /// |θ| bound (rad); default 60°.
+    pub max_pitch: f64,
+    /// Stop the run at the first capsize ([`Status::Capsized`]); otherwise the run goes on and
+    /// the summary's `capsize_time` records when it first happened.
+    pub stop: bool,
+}
+
+/// Default of [`AttitudeLimits::max_roll`] and [`AttitudeLimits::max_pitch`] (deg): beyond it
+/// a hovering AUV or ROV has lost its upright attitude (the paper's runs stay within 34°).
+pub const DEFAULT_MAX_ATTITUDE_DEG: f64 = 60.0;
+
+impl Default for AttitudeLimits {
+    fn default() -> Self {
+        AttitudeLimits {
+            max_roll: DEFAULT_MAX_ATTITUDE_DEG.to_radians(),
+            max_pitch: DEFAULT_MAX_ATTITUDE_DEG.to_radians(),
+            stop: true,
+        }
+    }
+}
+
+impl AttitudeLimits {
+    /// The first attitude angle out of range at η, as (name, value, limit), or None (always
+    /// None for a vehicle without roll and pitch).
+    #[inline]
+    pub fn exceeded<const N: usize>(
+        &self,
+        eta: &SVector<f64, N>,
+    ) -> Option<(&'static str, f64, f64)> {
+        if N != 6 {
+            return None;
+        }
+        let roll = crate::guidance::ssa(eta[3]);
+        if roll.abs() > self.max_roll {
+            return Some(("roll", roll, self.max_roll));
+        }
+        if eta[4].abs() > self.max_pitch {
+            return Some(("pitch", eta[4], self.max_pitch));
+        }
+        None
+    }
+
+    /// [`Status::Capsized`] at `t` if η is out of range.
+    pub fn check<const N: usize>(&self, eta: &SVector<f64, N>, t: f64) -> Option<Status> {
+        self.exceeded(eta)
+            .map(|(q, value, limit)| Status::Capsized {
+                t,
+                quantity: q.into(),
+                value,
+                limit,
+            })
     }
 }
 
@@ -191,5 +274,53 @@ pub(crate) fn diverged_from_error<const N: usize>(
             value: eta.norm(),
             kind: DivergenceKind::Numerical,
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector6;
+
+    fn eta(roll_deg: f64, pitch_deg: f64) -> Vector6<f64> {
+        Vector6::new(
+            0.0,
+            0.0,
+            0.0,
+            roll_deg.to_radians(),
+            pitch_deg.to_radians(),
+            0.0,
+        )
+    }
+
+    #[test]
+    fn attitude_range_is_judged_on_the_smallest_signed_roll() {
+        let l = AttitudeLimits::default();
+        assert_eq!(l.max_roll, 60f64.to_radians());
+        assert_eq!(l.max_pitch, 60f64.to_radians());
+        assert!(l.exceeded(&eta(59.9, 59.9)).is_none());
+        // 350° of accumulated roll is −10°: upright; 4,800° is 120°: over
+        assert!(l.exceeded(&eta(350.0, 0.0)).is_none());
+        let (q, v, lim) = l.exceeded(&eta(4800.0, 0.0)).unwrap();
+        assert_eq!(q, "roll");
+        assert!((v.to_degrees() - 120.0).abs() < 1e-9 && lim == l.max_roll);
+        assert_eq!(l.exceeded(&eta(0.0, -60.1)).unwrap().0, "pitch");
+        // roll is reported first when both are out
+        assert_eq!(l.exceeded(&eta(70.0, 70.0)).unwrap().0, "roll");
+        // a 1-DOF (yaw) vehicle has no attitude to judge
+        let yaw = nalgebra::Vector1::new(10.0);
+        assert!(l.exceeded(&yaw).is_none());
+    }
+
+    #[test]
+    fn a_capsize_status_says_when_and_what() {
+        let s = AttitudeLimits::default()
+            .check(&eta(-61.0, 3.0), 41.2)
+            .unwrap();
+        assert_eq!(s.name(), "capsized");
+        assert_eq!(
+            s.message(),
+            "capsized at t = 41.20 s: roll -61.0° left its range ±60.0°"
+        );
     }
 }
