@@ -95,6 +95,23 @@ def test_toml_form(tmp_path):
         auvftc.Scenario.from_toml(p)
 
 
+def test_a_rank_loss_is_reported_at_the_time_and_in_the_capsize():
+    two = BASE.replace(t_final=100.0).with_fault(2, auvftc.TotalFailure(onset=30.0)).with_fault(
+        3, auvftc.TotalFailure(onset=40.0))
+    r = auvftc.simulate(two, log=False)
+    s = r.summary
+    # thrusters 2 and 3 (horizontal) lost: surge and yaw share one direction, rank 5; the
+    # estimate declares the second loss within 0.2 s of its onset
+    assert s["min_rank"] == 5 and 40.0 < s["rank_loss_time"] < 40.2
+    assert r.status == "capsized" and r.status.t > s["rank_loss_time"]
+    assert r.status.info["note"] == (
+        f"after the working thrusters' rank fell to 5 of 6 at t = {s['rank_loss_time']:.2f} s")
+    # the paper's allocator is never told: no rank loss, and no note
+    p = auvftc.simulate(two.paper_form(), log=False)
+    assert p.summary["min_rank"] == 6 and math.isnan(p.summary["rank_loss_time"])
+    assert p.status == "capsized" and "note" not in p.status.info
+
+
 def test_monte_carlo_counts_capsizes_apart_from_divergences():
     sc = BASE.replace(trajectory=auvftc.Constant(value=(0, 0, 0, 0, 0, 0)), t_final=5.0,
                       nu0=(0.0,) * 6)

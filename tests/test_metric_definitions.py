@@ -170,6 +170,8 @@ def test_attitude_metrics(run):
     assert _same(s["max_abs_roll"], float(np.abs(_ssa(r.eta[:, 3])).max())), name
     assert s["max_abs_pitch"] == np.abs(r.eta[:, 4]).max(), name
     assert math.isnan(s["capsize_time"]), name  # these runs stay upright
+    # one thruster of eight lost: ODIN keeps every DOF actuated
+    assert s["min_rank"] == 6 and math.isnan(s["rank_loss_time"]), name
 
 
 def _rolled(stop: bool) -> auvftc.Result:
@@ -213,6 +215,6 @@ def test_every_summary_metric_is_checked(run):
         "energy_abs32", "energy_sq", "max_abs_u_cmd", "max_abs_u", "max_abs_u_applied",
         "constraint_active_steps", "u_limit_violations", "degraded_steps", "max_unattainable",
         "nav_error_rms", "max_abs_nav_error", "nu_nav_error_rms", "saturated_steps",
-        "max_abs_roll", "max_abs_pitch", "capsize_time",
+        "max_abs_roll", "max_abs_pitch", "capsize_time", "min_rank", "rank_loss_time",
     }
     assert set(r.summary) == checked

@@ -148,7 +148,11 @@ pub(crate) fn status_dict<'py>(py: Python<'py>, s: &Status) -> PyResult<Bound<'p
             quantity,
             value,
             limit,
+            note,
         } => {
+            if !note.is_empty() {
+                d.set_item("note", note)?;
+            }
             d.set_item("t", *t)?;
             d.set_item("quantity", quantity)?;
             d.set_item("value", *value)?;

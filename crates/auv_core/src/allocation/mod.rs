@@ -162,6 +162,10 @@ pub struct Allocation<const N: usize, const M: usize> {
     step: u64,
     /// Share of the probe used at the last step (pseudo-inverse and weighted allocators).
     sigma: f64,
+    /// Thrusters believed lost (bit j: thruster j), the set [`Allocation::rank`] was computed
+    /// for.
+    lost_mask: u64,
+    rank: usize,
 }
 
 impl<const N: usize, const M: usize> Allocation<N, M> {
@@ -238,6 +242,8 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             dt: 1.0,
             step: 0,
             sigma: 0.0,
+            lost_mask: 0,
+            rank: N,
             thrusters,
         };
         a.refresh();
@@ -273,6 +279,14 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
         self.null_proj * s
     }
 
+    /// The rank of B_eff, the thrusters believed to work (≤ N): below N, some combination of
+    /// the DOFs can no longer be actuated (what the allocator was told; the paper's
+    /// allocator is never told of a fault: N).
+    #[inline]
+    pub fn rank(&self) -> usize {
+        self.rank
+    }
+
     /// True for the paper's allocator (B⁺ with Eq. 22/24).
     #[inline]
     pub fn is_paper(&self) -> bool {
@@ -296,6 +310,22 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             if est.stuck[j] {
                 self.tau_stuck += b.column(j) * est.stuck_thrust[j];
             }
+        }
+        // the rank changes only when a thruster is declared lost or back: an SVD then only
+        let mask = (0..M.min(64)).fold(0u64, |m, j| m | (u64::from(eff[j] == 0.0) << j));
+        if mask != self.lost_mask {
+            self.lost_mask = mask;
+            self.rank = if mask == 0 {
+                N
+            } else {
+                rank_of(&SMatrix::<f64, N, M>::from_fn(|i, j| {
+                    if eff[j] == 0.0 {
+                        0.0
+                    } else {
+                        b[(i, j)]
+                    }
+                }))
+            };
         }
         if (eff - self.built_for).abs().max() <= 1e-3 {
             return;
@@ -409,6 +439,15 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             iterations,
         }
     }
+}
+
+/// The numerical rank of `b`: singular values above 1e-10 × the largest (the tolerance of
+/// [`ThrusterArray::new`]).
+pub fn rank_of<const N: usize, const M: usize>(b: &SMatrix<f64, N, M>) -> usize {
+    let bd = nalgebra::DMatrix::from_column_slice(N, M, b.as_slice());
+    let sv = bd.svd(false, false).singular_values;
+    let smax = sv.max().max(1e-300);
+    sv.iter().filter(|s| **s > 1e-10 * smax).count()
 }
 
 #[cfg(test)]
@@ -804,7 +843,41 @@ mod tests {
             assert!(out.u.iter().all(|u| (-200.0..=200.0).contains(u)), "{name}");
             assert!(out.u[0] == 0.0 && out.u[1] == 0.0, "{name}: {}", out.u);
             assert!(out.degraded, "{name}");
+            assert_eq!(a.rank(), 5, "{name}");
         }
+    }
+
+    #[test]
+    fn the_rank_follows_the_believed_lost_set() {
+        let mut a = odin(AllocationConfig::constrained());
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        let tau = SVector::<f64, 6>::zeros();
+        assert_eq!(a.rank(), 6);
+        // one horizontal and one vertical thruster lost: ODIN keeps rank 6
+        a.estimate.effectiveness[2] = 0.0;
+        a.estimate.effectiveness[5] = 0.0;
+        a.allocate(&tau, &lo, &hi);
+        assert_eq!(a.rank(), 6);
+        // below the effectiveness threshold counts as lost; just above it does not
+        a.estimate.effectiveness[3] = LOST_EFFECTIVENESS * 0.99;
+        a.allocate(&tau, &lo, &hi);
+        assert_eq!(a.rank(), 5);
+        a.estimate.effectiveness[3] = LOST_EFFECTIVENESS * 1.01;
+        a.allocate(&tau, &lo, &hi);
+        assert_eq!(a.rank(), 6);
+        // three vertical thrusters lost: heave, roll and pitch from one, rank 4
+        let mut a = odin(AllocationConfig::Weighted);
+        for j in 4..7 {
+            a.estimate.effectiveness[j] = 0.0;
+        }
+        a.allocate(&tau, &lo, &hi);
+        assert_eq!(a.rank(), 4);
+        // the paper's allocator is never told
+        let mut p = odin(AllocationConfig::Paper);
+        p.estimate.effectiveness[0] = 0.0;
+        p.allocate(&tau, &lo, &hi);
+        assert_eq!(p.rank(), 6);
+        assert_eq!(rank_of(&odin_b()), 6);
     }
 
     #[test]

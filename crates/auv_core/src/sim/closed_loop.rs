@@ -256,6 +256,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                     current: &vc,
                     window: (&lo, &hi),
                     estimate: &self.allocation.estimate,
+                    rank: self.allocation.rank(),
                 },
             );
             steps = k + 1;
@@ -280,7 +281,15 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
                 break;
             }
             if self.attitude.stop {
-                if let Some(s) = self.attitude.check(&x.eta, t + dt) {
+                if let Some(mut s) = self.attitude.check(&x.eta, t + dt) {
+                    if let (Status::Capsized { note, .. }, Some((t_loss, rank))) =
+                        (&mut s, rec.rank_loss())
+                    {
+                        *note = format!(
+                            "after the working thrusters' rank fell to {rank} of {N} at \
+                             t = {t_loss:.2} s"
+                        );
+                    }
                     status = s;
                     break;
                 }

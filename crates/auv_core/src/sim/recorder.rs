@@ -88,6 +88,12 @@ pub struct Summary {
     /// The first time (s) the attitude left its range (the run capsized), NaN if it never
     /// did. Every success flag above requires NaN here.
     pub capsize_time: f64,
+    /// The lowest rank of B_eff, the thrusters the allocator believed working, over the run
+    /// (N while every DOF stayed actuated; the paper's allocator is never told: N).
+    pub min_rank: usize,
+    /// The first time (s) that rank fell below N: some combination of the DOFs could no
+    /// longer be actuated. NaN if it never did.
+    pub rank_loss_time: f64,
 }
 }
 
@@ -175,6 +181,8 @@ pub struct StepSignals<'a, const N: usize, const M: usize> {
     pub window: (&'a SVector<f64, M>, &'a SVector<f64, M>),
     /// The fault estimate the allocator used.
     pub estimate: &'a FaultEstimate<M>,
+    /// The rank of B_eff for that estimate.
+    pub rank: usize,
 }
 
 /// Online metrics and log of one run.
@@ -211,6 +219,8 @@ pub struct Recorder<const N: usize, const M: usize> {
     max_roll: f64,
     max_pitch: f64,
     capsize_time: f64,
+    min_rank: usize,
+    rank_loss_time: f64,
 }
 
 impl<const N: usize, const M: usize> Recorder<N, M> {
@@ -260,6 +270,8 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             max_roll: 0.0,
             max_pitch: 0.0,
             capsize_time: f64::NAN,
+            min_rank: N,
+            rank_loss_time: f64::NAN,
         }
     }
 
@@ -295,11 +307,20 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             .sum::<f64>()
             * dt;
         self.e2 += applied.norm_squared() * dt;
+        if s.rank < self.min_rank {
+            self.min_rank = s.rank;
+        }
+        if s.rank < N && self.rank_loss_time.is_nan() {
+            self.rank_loss_time = t;
+        }
         let x = s.truth;
         if N == 6 {
-            self.max_roll = self.max_roll.max(crate::guidance::ssa(x.eta[3]).abs());
-            self.max_pitch = self.max_pitch.max(x.eta[4].abs());
-            if self.capsize_time.is_nan() && self.attitude.exceeded(&x.eta).is_some() {
+            let (roll, pitch) = (crate::guidance::ssa(x.eta[3]).abs(), x.eta[4].abs());
+            self.max_roll = self.max_roll.max(roll);
+            self.max_pitch = self.max_pitch.max(pitch);
+            // AttitudeLimits::exceeded, on the roll already wrapped
+            let out = roll > self.attitude.max_roll || pitch > self.attitude.max_pitch;
+            if out && self.capsize_time.is_nan() {
                 self.capsize_time = t;
             }
         }
@@ -365,6 +386,13 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             log.put(30, z1.as_slice());
             log.len += 1;
         }
+    }
+
+    /// The first rank loss of the believed working thrusters so far, as (t, lowest rank).
+    pub fn rank_loss(&self) -> Option<(f64, usize)> {
+        self.rank_loss_time
+            .is_finite()
+            .then_some((self.rank_loss_time, self.min_rank))
     }
 
     /// The summary of a run that ended with `status` after `steps` of `n_steps` intervals,
@@ -443,6 +471,8 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             max_abs_roll: if N == 6 { max_roll } else { f64::NAN },
             max_abs_pitch: if N == 6 { max_pitch } else { f64::NAN },
             capsize_time,
+            min_rank: self.min_rank,
+            rank_loss_time: self.rank_loss_time,
             status,
         };
         (summary, self.log)

@@ -30,6 +30,9 @@ pub enum Status {
         quantity: String,
         value: f64,
         limit: f64,
+        /// What the pipeline knew that explains it (empty, or e.g. "after the working
+        /// thrusters' rank fell to 5 of 6 at t = 46.64 s").
+        note: String,
     },
     /// Stopped at time `t` on request (Ctrl-C).
     Interrupted { t: f64 },
@@ -86,11 +89,19 @@ impl Status {
                 quantity,
                 value,
                 limit,
-            } => format!(
-                "capsized at t = {t:.2} s: {quantity} {:.1}° left its range ±{:.1}°",
-                value.to_degrees(),
-                limit.to_degrees()
-            ),
+                note,
+            } => {
+                let m = format!(
+                    "capsized at t = {t:.2} s: {quantity} {:.1}° left its range ±{:.1}°",
+                    value.to_degrees(),
+                    limit.to_degrees()
+                );
+                if note.is_empty() {
+                    m
+                } else {
+                    format!("{m} ({note})")
+                }
+            }
             Status::Interrupted { t } => format!("interrupted at t = {t:.2} s"),
         }
     }
@@ -154,6 +165,7 @@ impl AttitudeLimits {
                 quantity: q.into(),
                 value,
                 limit,
+                note: String::new(),
             })
     }
 }
