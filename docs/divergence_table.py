@@ -1,7 +1,8 @@
 """Print the table of docs/divergence.md: every backstepping paper run with the literal fault
 term, without it, and with the shipped fix, at nominal/true = 0.7 and 1.0, at the paper
 scenarios' T = 0.01 s, per-step current noise and Eq. 24 on. Other settings:
-docs/sensitivity_study.py."""
+docs/sensitivity_study.py. A capsize (roll or pitch past ±60°) is flagged, not stopped, so
+that each divergence time is the law's own; a cell says when the vehicle capsized."""
 
 import numpy as np
 
@@ -21,16 +22,20 @@ def main() -> None:
             cells = []
             for fc in ("literal", "off", "applied_bound"):
                 ctrl = sc.controller.replace(fault_compensation=fc)
-                r = auvftc.simulate(sc.replace(controller=ctrl, uncertainty=unc), log=False)
+                flag = sc.attitude_limits.replace(stop=False)
+                r = auvftc.simulate(sc.replace(controller=ctrl, uncertainty=unc,
+                                               attitude_limits=flag), log=False)
                 m = r.summary
+                cap = m["capsize_time"]
+                capsized = f", capsized at {cap:.2f} s" if np.isfinite(cap) else ""
                 if r.status != "finished":
-                    cells.append(f"diverged at {r.status_info['t']:.2f} s")
+                    cells.append(f"diverged at {r.status_info['t']:.2f} s{capsized}")
                     continue
                 ratio = np.array(m["max_abs_z1_after"]) / np.array(m["region"])
                 i = int(np.argmax(ratio))
                 dof = DOF[i] if sc.n_dof == 6 else "yaw"
                 state = "in region" if m["in_region_after"] else "**out**"
-                cells.append(f"{state} (max {dof} {m['max_abs_z1_after'][i]:.3g})")
+                cells.append(f"{state} (max {dof} {m['max_abs_z1_after'][i]:.3g}{capsized})")
             print(f"| {name} | {unc} | " + " | ".join(cells) + " |")
 
 

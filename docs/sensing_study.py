@@ -5,6 +5,7 @@
     python docs/sensing_study.py noise [N]          # ODIN kit scaled 0..3x (100 per level)
     python docs/sensing_study.py sensor-faults [N]  # each fault kind on each sensor (20)
     python docs/sensing_study.py prediction [N]     # model vs kinematic prediction (100)
+    python docs/sensing_study.py fault-sweep [N]    # single-fault sweep, N runs a cell (5)
 
 Every study: ellipse-case1 with robust() (constrained allocation, thruster feedback, robust
 guidance), model factor U(0.5, 1.0), the paper's current, fresh seeds (study seed 2026).
@@ -41,7 +42,8 @@ def row(name: str, sc: auvftc.Scenario, n: int) -> Dict[str, float]:
         "runs": n,
         "e": float(df.e_in_region_after.mean()),
         "z1": float(df.in_region_after.mean()),
-        "diverged": int((df.status != "finished").sum()),
+        "diverged": int((df.status == "diverged").sum()),
+        "capsized": int((df.status == "capsized").sum()),
         "saturated": float(np.mean(df.saturated_steps / df.steps)),
         "degraded": float(np.mean(df.degraded_steps / df.steps)),
         "pos_rms": float(np.sqrt(np.sum(nav[:3] ** 2))),
@@ -49,19 +51,36 @@ def row(name: str, sc: auvftc.Scenario, n: int) -> Dict[str, float]:
         "vel_rms": float(np.sqrt(np.sum(nu[:3] ** 2))),
     }
     print(f"| {name} | {n} | {out['e']:.1%} | {out['z1']:.1%} | {out['diverged']} | "
+          f"{out['capsized']} | "
           f"{out['saturated']:.1%} | {out['degraded']:.1%} | {out['pos_rms']:.3f} | "
           f"{out['att_rms_deg']:.2f} | {out['vel_rms']:.4f} |", flush=True)
     return out
 
 
-HEADER = ("| configuration | runs | e in region | z1 in region | diverged | saturated steps | "
-          "degraded steps | position RMS (m) | attitude RMS (deg) | velocity RMS (m/s) |\n"
-          "|---|---|---|---|---|---|---|---|---|---|")
+HEADER = ("| configuration | runs | e in region | z1 in region | diverged | capsized | "
+          "saturated steps | degraded steps | position RMS (m) | attitude RMS (deg) | "
+          "velocity RMS (m/s) |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|")
+
+
+def fault_sweep(runs: int) -> None:
+    """The single-fault sweep (``auvftc ftc-sweep``: every thruster x fault kind, onset
+    10-90 s of 120 s) with perfect sensing and with the ODIN kit, for the two estimators and
+    the ORACLE (true faults: an upper bound, not a result)."""
+    from auvftc.ftc_sweep import sweep
+
+    configs = ["constrained + thruster_feedback", "constrained + motion",
+               "constrained + ORACLE (true faults, upper bound)"]
+    b = auvftc.paper_scenario("ellipse-case1").robust().replace(t_final=120.0)
+    for label, sc in (("perfect sensing", b), ("ODIN kit", b.with_sensors("odin"))):
+        res = sweep(runs_per_cell=runs, seed=SEED, base=sc, configs=configs, progress=False)
+        print(f"\n{label}:\n\n{res.to_markdown()}", flush=True)
 
 
 def main(argv: list) -> None:
     study = argv[1] if len(argv) > 1 else "fault-free"
-    print(HEADER)
+    if study != "fault-sweep":
+        print(HEADER)
     if study == "fault-free":
         n = int(argv[2]) if len(argv) > 2 else 200
         row("perfect sensing", auvftc.paper_scenario("ellipse-case1").robust(), n)
@@ -100,6 +119,8 @@ def main(argv: list) -> None:
                     prof = auvftc.Bias(onset=30.0, value=bias[s], channel=ch)
                     fname = f"bias {bias[s]:g} on channel {ch}"
                 row(f"{s}: {fname}", base(kit).with_sensor_fault(s, prof), n)
+    elif study == "fault-sweep":
+        fault_sweep(int(argv[2]) if len(argv) > 2 else 5)
     elif study == "prediction":
         n = int(argv[2]) if len(argv) > 2 else 100
         kit = auvftc.Sensors.preset("odin")

@@ -84,11 +84,11 @@ class SweepResult:
 
     def rate(self, config: str, thrusters: Sequence[int], kind: Optional[str] = None,
              what: str = "success") -> float:
-        """Share of runs with `what` ("success", "diverged") over the given thrusters (and
-        kind, or all kinds)."""
+        """Share of runs with `what` ("success", "diverged", "capsized") over the given
+        thrusters (and kind, or all kinds)."""
         kinds = KINDS if kind is None else (kind,)
         n = sum(self.cells[(config, t, k)]["runs"] for t in thrusters for k in kinds)
-        x = sum(self.cells[(config, t, k)][what] for t in thrusters for k in kinds)
+        x = sum(self.cells[(config, t, k)].get(what, 0) for t in thrusters for k in kinds)
         return x / n if n else math.nan
 
     def max_u_cmd(self, config: str) -> float:
@@ -124,9 +124,14 @@ class SweepResult:
                              f"{100 * self.rate(c, ths, None, 'diverged'):.1f} %")
                 lines.append(f"| {c} | {label} | " + " | ".join(cells) + " |")
         lines.append("")
+        # a sweep stored before capsizes were counted has no such count: say nothing of it
+        capsized = "" if not all("capsized" in c for c in self.cells.values()) else (
+            " Capsized (roll or pitch past the attitude limits): " + "; ".join(
+                f"{c}: {100 * self.rate(c, range(self.n_thrusters), None, 'capsized'):.1f} %"
+                for c in self.configs) + ".")
         lines.append(f"Each cell: success / diverged; {self.runs_per_cell} runs per thruster and "
                      f"kind ({self.runs_per_cell * self.n_thrusters * len(KINDS)} per "
-                     "configuration; thrusters numbered from 0). Largest "
+                     f"configuration; thrusters numbered from 0).{capsized} Largest "
                      "|u_cmd| per configuration: " + "; ".join(
                          f"{c}: {self.max_u_cmd(c):.3g} N" for c in self.configs) + ".")
         return "\n".join(lines)
@@ -229,6 +234,7 @@ def sweep(runs_per_cell: int = 50, seed: int = 11, base: Optional[Scenario] = No
                 out.cells[(cname, th, kind)] = {
                     "runs": int(runs_per_cell), "success": int(np.count_nonzero(ok)),
                     "diverged": int(np.count_nonzero(mc["status"] == "diverged")),
+                    "capsized": int(np.count_nonzero(mc["status"] == "capsized")),
                     "numerical": int(np.count_nonzero(mc["diverged_kind"] == "numerical")),
                     "physical": int(np.count_nonzero(mc["diverged_kind"] == "physical")),
                     "max_u_cmd": float(np.nanmax(mc["max_abs_u_cmd"])),
