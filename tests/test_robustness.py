@@ -232,8 +232,9 @@ PROPERTY_EXAMPLES = int(os.environ.get("AUVFTC_PROPERTY_EXAMPLES", "120"))
 def test_physical_random_scenarios_simulate_and_keep_their_invariants(
         dt, t_final, mass_scale, unc, offset, angles, u_max, rate, thruster, fault, controller,
         pipeline, current, seed) -> None:
-    """What must hold for every physically meaningful run: a status (finished at t_final, or
-    diverged with the quantity and the time), a finite log, the thrusters' amplitude and rate
+    """What must hold for every physically meaningful run: a status (finished at t_final,
+    diverged with the quantity and the time, or capsized with the angle and the time), a finite
+    log, the thrusters' amplitude and rate
     limits respected by the delivered thrust, and a summary that agrees with the log."""
     sc = BASE.replace(
         vehicle=BASE.vehicle.replace(mass=BASE.vehicle.mass * mass_scale),
@@ -252,6 +253,11 @@ def test_physical_random_scenarios_simulate_and_keep_their_invariants(
     n_steps = round(t_final / dt)
     if r.status == "finished":
         assert n == n_steps
+    elif r.status == "capsized":
+        # roll or pitch left the attitude limits (±60°): the time and the angle that left
+        info = r.status_info
+        assert info["quantity"] in ("roll", "pitch") and abs(info["value"]) > info["limit"]
+        assert 0.0 < info["t"] <= t_final + dt and n <= n_steps
     else:
         assert r.status == "diverged", r.status
         info = r.status_info
