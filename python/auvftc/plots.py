@@ -183,7 +183,8 @@ def _time_marks(ax: Any, result: Result, label: bool = True, transient: bool = T
 def figure_path(result: Result) -> Figure:
     """(a) 6-DOF: 3-D path (x, y, z in m; z is NED, down, drawn downwards) with the desired
     trajectory eta_d, the reference eta_R the law tracks (grey) and the start point. 1-DOF:
-    yaw angle (rad) vs the desired psi_d and the reference psi_R."""
+    yaw angle (rad) vs the desired psi_d and the reference psi_R. A path given as waypoints
+    or samples (``auvftc.Waypoints``, ``auvftc.Sampled``) also shows them as markers."""
     t = result.t
     s = _stride(len(t))
     if result.scenario.n_dof == 6:
@@ -196,6 +197,10 @@ def figure_path(result: Result) -> Figure:
             ax.plot(eta_r[:, 0], eta_r[:, 1], eta_r[:, 2], color="0.6", lw=0.8,
                     label="reference $\\eta_R$")
         ax.plot(eta[:, 0], eta[:, 1], eta[:, 2], "C0", lw=1.4, label="AUV")
+        given = _given_points(result)
+        if given is not None:
+            _, pts, label, style = given
+            ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], **style, label=label)
         ax.scatter([result.eta[0, 0]], [result.eta[0, 1]], [result.eta[0, 2]], color="C3",
                    s=18, label="start")
         if np.allclose(result.eta_d[:, :3], result.eta_d[0, :3]):
@@ -215,8 +220,42 @@ def figure_path(result: Result) -> Figure:
     if "eta_R" in result.arrays:
         ax.plot(t[::s], result.eta_R[::s, 0], color="0.6", lw=0.8, label="reference $\\psi_R$")
     ax.plot(t[::s], result.eta[::s, 0], "C0", lw=1.2, label="yaw $\\psi$")
+    given = _given_points(result)
+    if given is not None:
+        tk, pts, label, style = given
+        ax.scatter(tk, pts[:, 0], **style, label=label)
     _finish_time_axes(ax, result, "yaw (rad)", "yaw angle")
     return fig
+
+
+#: Most sample markers the path figure draws (every k-th sample beyond).
+MAX_SAMPLE_MARKERS = 400
+
+
+def _given_points(result: Result) -> tuple[np.ndarray, np.ndarray, str, dict] | None:
+    """The waypoints or samples a user's path was given as, within the run's time span:
+    (times in s, rows of DOF values, legend label, marker style); None for an analytic path."""
+    from .scenario import Sampled, Waypoints
+
+    tr = result.scenario.trajectory
+    if isinstance(tr, Waypoints):
+        tk, pts = np.asarray(tr.leg_times(), float), np.asarray(tr.points, float)
+        label, style = f"waypoints ({len(pts)})", {"color": "k", "marker": "D", "s": 22}
+    elif isinstance(tr, Sampled):
+        tk, pts = np.asarray(tr.t, float), np.asarray(tr.values, float)
+        label = f"samples ({len(pts)}, {tr.interpolation})"
+        style = {"color": "k", "marker": ".", "s": 6}
+    else:
+        return None
+    t_end = float(result.t[-1]) if len(result.t) else 0.0
+    keep = tk <= t_end
+    if isinstance(tr, Waypoints) or not keep.any():
+        keep = np.ones(len(tk), bool)  # every waypoint: the path's shape
+    tk, pts = tk[keep], pts[keep]
+    k = max(1, -(-len(tk) // MAX_SAMPLE_MARKERS))
+    if k > 1:
+        label += f", 1 in {k} drawn"
+    return tk[::k], pts[::k], label, style
 
 
 def _finish_time_axes(ax: Any, result: Result, ylabel: str, what: str) -> None:

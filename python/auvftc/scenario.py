@@ -530,18 +530,154 @@ class Constant(_Data):
     value: Vec = ()
 
 
+#: How ``Sampled`` joins its samples (``docs/guidance.md``, "Paths from samples and
+#: waypoints").
+INTERPOLATIONS: Tuple[str, ...] = ("cubic", "linear")
+
+
+def _real(x: Any) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
+def _check_times(name: str, t: Any, need: int) -> None:
+    """`t`: at least `need` finite, strictly increasing numbers (s)."""
+    if not isinstance(t, tuple) or not all(_real(x) for x in t):
+        raise _core.ParameterError(
+            f"invalid parameter `{name}` = {t!r}: expected a list of times (s)")
+    if len(t) < need:
+        raise _core.ParameterError(
+            f"invalid parameter `{name}` = {list(t)!r}: expected at least {need} times")
+    for i, x in enumerate(t):
+        if not math.isfinite(x):
+            raise _core.ParameterError(
+                f"invalid parameter `{name}[{i}]` = {x}: expected a finite time (s)")
+        if i and not x > t[i - 1]:
+            raise _core.ParameterError(
+                f"invalid parameter `{name}[{i}]` = {x}: expected strictly increasing times "
+                f"(after {name}[{i - 1}] = {t[i - 1]})")
+
+
+def _check_rows(name: str, rows: Any, need: int, what: str) -> None:
+    """`rows`: at least `need` rows of finite numbers, all of the first row's length."""
+    if not isinstance(rows, tuple) or not all(
+            isinstance(r, tuple) and all(_real(x) for x in r) for r in rows):
+        raise _core.ParameterError(
+            f"invalid parameter `{name}` = {rows!r}: expected a list of rows of numbers (one "
+            "value per DOF: x, y, z (m), roll, pitch, yaw (rad); or the yaw of a 1-DOF model)")
+    if len(rows) < need:
+        raise _core.ParameterError(
+            f"invalid parameter `{name}`: {len(rows)} {what}: expected at least {need}")
+    for i, r in enumerate(rows):
+        if len(r) != len(rows[0]):
+            raise _core.ParameterError(
+                f"invalid parameter `{name}[{i}]` = {list(r)!r}: expected {len(rows[0])} "
+                f"values, as in {name}[0]")
+        for j, x in enumerate(r):
+            if not math.isfinite(x):
+                raise _core.ParameterError(
+                    f"invalid parameter `{name}[{i}][{j}]` = {x}: expected a finite number")
+
+
 @checked_init
 @dataclass(frozen=True)
 class Sampled(_Data):
-    """A user's trajectory: rows `values[i]` (one per DOF) at strictly increasing times `t[i]`
-    (s), linearly interpolated and held outside [t[0], t[-1]]."""
+    """A user's trajectory: rows `values[i]` (one per DOF: m, rad) at strictly increasing
+    times `t[i]` (s), at any spacing and phase, held outside [t[0], t[-1]].
+
+    interpolation: "cubic" (default): a C² cubic spline through the samples (not-a-knot ends),
+    with analytic velocity and acceleration, angle samples unwrapped first; "linear": straight
+    segments, derivatives by central differences (an acceleration pulse at each sample; the
+    behaviour before the spline, kept for whoever needs it). Cubic needs at least 2 samples.
+    """
 
     KIND = "sampled"
     t: Vec = ()
     values: Tuple[Vec, ...] = ()
+    interpolation: str = "cubic"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_choice("trajectory.interpolation", self.interpolation, INTERPOLATIONS)
+        need = 2 if self.interpolation == "cubic" else 1
+        _check_rows("trajectory.values", self.values, 0, "rows")
+        _check_times("trajectory.t", self.t, 0)
+        if len(self.t) != len(self.values) or len(self.t) < need:
+            raise _core.ParameterError(
+                f"invalid parameter `trajectory.t` = {len(self.t)} times for "
+                f"{len(self.values)} rows of values: expected as many times as rows, at least "
+                f"{need}" + (" for the cubic spline (or interpolation='linear')"
+                             if need == 2 else ""))
+        _check_rows("trajectory.values", self.values, need, "rows")
+        _check_times("trajectory.t", self.t, need)
 
 
-Trajectory = Union[Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled]
+@checked_init
+@dataclass(frozen=True)
+class Waypoints(_Data):
+    """A user's path through waypoints `points[i]` (one row per waypoint, one value per DOF:
+    x, y, z (m), roll, pitch, yaw (rad); a 1-DOF model: the yaw), passed in order by a C²
+    cubic spline that starts and stops at rest (zero velocity at the first and the last
+    waypoint) and is held at the last one afterwards.
+
+    Give exactly one of `speed`: the cruise speed (m/s; rad/s for a 1-DOF yaw path), each leg
+    timed by its chord length (the distance between the x, y, z of its ends) over `speed` from
+    t = 0; and `times`: when each waypoint is passed (s, strictly increasing). Angles are
+    unwrapped first. Because the path starts and stops at rest, its top speed is above
+    `speed` on the first and last legs (about 1.5x on a straight two-point path).
+    """
+
+    KIND = "waypoints"
+    points: Tuple[Vec, ...] = ()
+    speed: Optional[float] = None
+    times: Optional[Vec] = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_rows("trajectory.points", self.points, 2, "waypoints")
+        if (self.speed is None) == (self.times is None):
+            raise _core.ParameterError(
+                f"invalid parameter `trajectory.speed` = {self.speed!r} (times = "
+                f"{self.times!r}): expected exactly one of `speed` (m/s) and `times` (s)")
+        if self.speed is not None:
+            if not _real(self.speed) or not math.isfinite(self.speed) or self.speed <= 0:
+                raise _core.ParameterError(
+                    f"invalid parameter `trajectory.speed` = {self.speed!r}: expected a "
+                    "cruise speed > 0 (m/s)")
+            for i in range(1, len(self.points)):
+                a, b = self.points[i - 1], self.points[i]
+                pos = slice(0, 3) if len(a) == 6 else slice(None)
+                if math.dist(a[pos], b[pos]) == 0.0:
+                    raise _core.ParameterError(
+                        f"invalid parameter `trajectory.points[{i}]` = {list(b)!r}: expected "
+                        f"a position other than points[{i - 1}]'s (a leg of length > 0), or "
+                        "`times` instead of `speed`")
+        else:
+            _check_times("trajectory.times", self.times, 2)
+            if len(self.times) != len(self.points):  # type: ignore[arg-type]
+                raise _core.ParameterError(
+                    f"invalid parameter `trajectory.times`: {len(self.times)} times for "  # type: ignore[arg-type]
+                    f"{len(self.points)} waypoints: expected one time per waypoint")
+
+    def to_dict(self) -> Dict[str, Any]:
+        d = super().to_dict()
+        return {k: v for k, v in d.items() if v is not None}
+
+    def leg_times(self) -> Tuple[float, ...]:
+        """When each waypoint is passed (s): `times`, or the chord lengths over `speed`."""
+        if self.times is not None:
+            return tuple(float(x) for x in self.times)
+        out = [0.0]
+        for a, b in zip(self.points, self.points[1:]):
+            pos = slice(0, 3) if len(a) == 6 else slice(None)
+            if len(a) == 1:  # the yaw of a 1-DOF path: the unwrapped angle
+                d = abs(math.remainder(b[0] - a[0], 2 * math.pi))
+            else:
+                d = math.dist(a[pos], b[pos])
+            out.append(out[-1] + d / float(self.speed))  # type: ignore[arg-type]
+        return tuple(out)
+
+
+Trajectory = Union[Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled, Waypoints]
 
 # ----------------------------------------------------------------------------------------------
 # The beyond-the-paper pipeline: allocation, fault estimation, guidance
@@ -1196,7 +1332,8 @@ def _merge(base: Dict[str, Any], over: Dict[str, Any]) -> Dict[str, Any]:
 _VEHICLES = {"fossen6": Fossen6Vehicle, "yaw1": YawVehicle}
 _CONTROLLERS = {"backstepping": Backstepping, "rpf": RegionPotential,
                 "computed_torque": ComputedTorque}
-_TRAJECTORIES = {c.KIND: c for c in (Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled)}
+_TRAJECTORIES = {c.KIND: c for c in (Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled,
+                                     Waypoints)}
 
 
 def _build(d: Any, table: Dict[str, type], what: str) -> Any:
@@ -1411,7 +1548,7 @@ __all__ = [
     "Allocation", "FaultEstimation", "Guidance", "MetricWarning", "warn_metrics",
     "Backstepping", "ComputedTorque", "Constant", "Controller", "Current", "Ellipse",
     "FigureEight", "Fossen6Vehicle", "RegionPotential", "Sampled", "Scenario", "Thrusters",
-    "NameResolver", "ThrusterDynamics", "Trajectory", "Vehicle", "YawExp", "YawTwoStep",
-    "YawVehicle", "presets",
+    "NameResolver", "ThrusterDynamics", "Trajectory", "Vehicle", "Waypoints", "YawExp",
+    "YawTwoStep", "YawVehicle", "presets", "INTERPOLATIONS",
     "resolve_name", "scenario_from", "set_name_resolver",
 ]

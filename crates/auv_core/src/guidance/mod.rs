@@ -5,6 +5,7 @@
 //! the tube that keeps the error the law sees in range.
 
 pub mod reference;
+pub mod spline;
 pub mod trajectory;
 
 use crate::error::{check_positive, AuvError, Result};

@@ -127,14 +127,19 @@ pub struct PathEnvelope<const N: usize> {
 }
 
 impl<const N: usize> PathEnvelope<N> {
-    /// Sample `traj` over [0, t_final] (at most 20 000 points, at least every 0.05 s where the
-    /// horizon allows).
+    /// The envelope of `traj` over [0, t_final]: for a user's smooth path (cubic samples,
+    /// waypoints) the exact maxima of its spline's derivatives; otherwise sampled (at most
+    /// 20 000 points, at least every 0.05 s where the horizon allows).
     pub fn of(traj: &super::trajectory::Trajectory, t_final: f64) -> Self {
-        let n = ((t_final / 0.05).ceil() as usize).clamp(1, 20_000);
-        let mut env = PathEnvelope {
+        let mut env = PathEnvelope::<N> {
             v: SVector::zeros(),
             a: SVector::zeros(),
         };
+        if let Some(s) = traj.spline() {
+            s.envelope(0.0, t_final, env.v.as_mut_slice(), env.a.as_mut_slice());
+            return env;
+        }
+        let n = ((t_final / 0.05).ceil() as usize).clamp(1, 20_000);
         for k in 0..=n {
             let t = t_final * k as f64 / n as f64;
             let p: SVector<f64, N> = traj.eval(t);
@@ -532,5 +537,58 @@ mod tests {
                 1.0 - (-xi * wn * t).exp() * ((wd * t).cos() + xi * wn / wd * (wd * t).sin());
             assert!((r.eta_r[0] - exact).abs() < 1e-8, "t={t}");
         }
+    }
+
+    /// The paper's ellipse given as samples 0.1 s apart: with the cubic spline the path's
+    /// envelope (top |η̇_d|, |η̈_d| over [0, 100 s]) is the analytic ellipse's to 0.2 %,
+    /// whatever the phase of the samples, and so are the derived limits. Linear samples read
+    /// on the envelope's 0.05 s grid give an acceleration of ~0 (knots off the grid, phase
+    /// 0.037 s) or ~100× the true one (knots on it: the ±1 ms pulse).
+    #[test]
+    fn a_sampled_path_has_the_envelope_of_its_analytic_form() {
+        use crate::guidance::trajectory::{Interpolation, SampledPath, Trajectory};
+        use crate::vehicle::Fossen6;
+        let e = Trajectory::paper_ellipse();
+        let want = PathEnvelope::<6>::of(&e, 100.0);
+        let sampled = |t0: f64, how: Interpolation| {
+            let t: Vec<f64> = (0..1100).map(|k| t0 + 0.1 * k as f64).collect();
+            let v = t
+                .iter()
+                .map(|&x| e.eval::<6>(x).as_slice().to_vec())
+                .collect();
+            Trajectory::Sampled(SampledPath::new(t, v, how))
+        };
+        let v = Fossen6::odin();
+        let b = crate::actuation::thrusters::odin_b();
+        let cap = SVector::<f64, 6>::from_fn(|i, _| (0..8).map(|j| b[(i, j)].abs() * 200.0).sum());
+        let (vw, aw) = derived_limits(&v, &cap, &want.v, &want.a);
+        for t0 in [0.0, 0.037] {
+            let got = PathEnvelope::<6>::of(&sampled(t0, Interpolation::Cubic), 100.0);
+            for i in 0..3 {
+                assert!(
+                    (got.v[i] - want.v[i]).abs() < 2e-3 * want.v[i],
+                    "t0 {t0} DOF {i}: v {} vs {}",
+                    got.v[i],
+                    want.v[i]
+                );
+                assert!(
+                    (got.a[i] - want.a[i]).abs() < 2e-3 * want.a[i],
+                    "t0 {t0} DOF {i}: a {} vs {}",
+                    got.a[i],
+                    want.a[i]
+                );
+            }
+            let (vg, ag) = derived_limits(&v, &cap, &got.v, &got.a);
+            assert!(
+                (vg - vw).amax() < 2e-3 && (ag - aw).amax() < 2e-3,
+                "{vg} {ag}"
+            );
+        }
+        // the ellipse's own: a ω = 0.9 m/s, a ω² = 0.135 m/s² in x
+        assert!((want.v[0] - 0.9).abs() < 1e-3 && (want.a[0] - 0.135).abs() < 1e-3);
+        let off = PathEnvelope::<6>::of(&sampled(0.037, Interpolation::Linear), 100.0);
+        let on = PathEnvelope::<6>::of(&sampled(0.0, Interpolation::Linear), 100.0);
+        assert!(off.a[0] < 1e-6, "{}", off.a[0]);
+        assert!(on.a[0] > 50.0 * want.a[0], "{}", on.a[0]);
     }
 }
