@@ -94,8 +94,11 @@ def lawnmower(speed: float) -> auvftc.Waypoints:
 
 
 def test_waypoints_are_timed_by_chord_length_and_tracked() -> None:
+    """Legs of 12, 4, 12, 4, 12 m (44 m) at 0.4 m/s, 0.05 m/s^2: 8 s (1.6 m) up to speed,
+    then 0.4 m/s, braking over the last 1.6 m: 118 s in all."""
     wp = lawnmower(0.4)
-    assert wp.leg_times() == pytest.approx((0.0, 30.0, 40.0, 70.0, 80.0, 110.0))
+    assert wp.leg_times() == pytest.approx((0.0, 8 + 10.4 / 0.4, 8 + 14.4 / 0.4,
+                                            8 + 26.4 / 0.4, 8 + 30.4 / 0.4, 118.0))
     sc = CASE1.robust().replace(trajectory=wp, eta0=(0.0, 0.0, 2.0, 0.0, 0.0, 0.0),
                                 t_final=130.0, name="lawnmower")
     r = auvftc.simulate(sc)
@@ -106,10 +109,13 @@ def test_waypoints_are_timed_by_chord_length_and_tracked() -> None:
         k = int(round(tk / sc.dt))
         np.testing.assert_allclose(r.eta_d[k, :3], p[:3], atol=1e-9)
     np.testing.assert_allclose(r.eta_d[-1, :3], wp.points[-1][:3], atol=1e-12)
-    # at rest at both ends; between, the cruise speed on average (chord / time)
+    # at rest at both ends; the profile holds at the waypoints, between them the spline's
+    # speed: on the first 12 m leg a median 0.46 m/s, and up to 30 % above the cruise speed
+    # where it rounds the right-angle turns
     v = np.linalg.norm(np.diff(r.eta_d[:, :3], axis=0), axis=1) / sc.dt
     assert v[0] < 0.01 and v[-1] == 0.0
-    assert 0.4 < v.max() < 0.8
+    assert 0.4 < v.max() < 0.53
+    assert 0.4 < np.median(v[(r.t[1:] > 10) & (r.t[1:] < 30)]) < 0.5
 
 
 def test_waypoints_with_times_pass_at_those_times() -> None:
@@ -123,12 +129,16 @@ def test_waypoints_with_times_pass_at_those_times() -> None:
 
 
 def test_the_defaults_are_pinned() -> None:
-    """A user's samples are cubic unless asked; linear stays selectable; the cruise speed
-    times the legs exactly (10 % more speed, 10 % shorter legs)."""
+    """A user's samples are cubic unless asked; linear stays selectable; the speed profile's
+    acceleration is 0.05 m/s^2 (a 12 m leg at 0.4 m/s: 8 s to speed, 1.6 m)."""
     s = auvftc.Sampled((0.0, 1.0), ((0.0,), (1.0,)))
     assert s.interpolation == "cubic" and s.to_dict()["interpolation"] == "cubic"
     assert auvftc.scenario.INTERPOLATIONS == ("cubic", "linear")
-    assert lawnmower(0.44).leg_times()[1] == pytest.approx(30.0 / 1.1)
+    assert auvftc.scenario.WAYPOINT_ACCEL == 0.05
+    assert auvftc.Waypoints([(0.0,) * 6, (12.0,) + (0.0,) * 5], speed=0.4).leg_times() == \
+        pytest.approx((0.0, 2 * 8 + 8.8 / 0.4))
+    assert lawnmower(0.44).leg_times()[1] == pytest.approx(
+        0.44 / 0.05 + (12 - 0.44**2 / 0.1) / 0.44)
     assert "times" not in lawnmower(0.4).to_dict()
 
 
@@ -161,6 +171,8 @@ BAD = {
     "speed zero": (lambda: auvftc.Waypoints([(0.0,), (1.0,)], speed=0.0),
                    "trajectory.speed"),
     "speed negative": (lambda: auvftc.Waypoints([(0.0,), (1.0,)], speed=-1.0), "> 0"),
+    "accel zero": (lambda: auvftc.Waypoints([(0.0,), (1.0,)], speed=1.0, accel=0.0),
+                   "trajectory.accel"),
     "speed and times": (lambda: auvftc.Waypoints([(0.0,), (1.0,)], speed=1.0, times=(0, 1)),
                         "exactly one of"),
     "neither": (lambda: auvftc.Waypoints([(0.0,), (1.0,)]), "exactly one of"),
@@ -212,7 +224,8 @@ speed = 0.5
     p.write_text(text)
     sc = auvftc.Scenario.from_toml(p)
     assert isinstance(sc.trajectory, auvftc.Waypoints) and sc.trajectory.speed == 0.5
-    assert sc.trajectory.leg_times()[-1] == pytest.approx((math.hypot(6, 1) + 6) / 0.5)
+    # 10 s up to 0.5 m/s over 2.5 m, as long to stop: the chord length / 0.5 m/s + 10 s
+    assert sc.trajectory.leg_times()[-1] == pytest.approx((math.hypot(6, 1) + 6) / 0.5 + 10)
     q = tmp_path / "back.toml"
     q.write_text(sc.to_toml())
     back = auvftc.Scenario.from_toml(q)

@@ -611,6 +611,26 @@ class Sampled(_Data):
         _check_times("trajectory.t", self.t, need)
 
 
+#: The default acceleration of the waypoints' speed profile (m/s^2; the core's
+#: ``WAYPOINT_ACCEL``): about ODIN's derived a_max.
+WAYPOINT_ACCEL = 0.05
+
+
+def profile_time(s: float, total: float, speed: float, accel: float) -> float:
+    """When a trapezoidal speed profile over a path of length `total` (from rest up to `speed`
+    at `accel`, cruise, down to rest at `accel` at the end; a triangle when the path is too
+    short to reach `speed`) has covered the distance `s` (s; m, m/s, m/s^2)."""
+    ramp = min(speed * speed / (2 * accel), 0.5 * total)
+    top = math.sqrt(2 * accel * ramp)
+    t_ramp = top / accel
+    t_total = 2 * t_ramp + (total - 2 * ramp) / top
+    if s <= ramp:
+        return math.sqrt(2 * max(s, 0.0) / accel)
+    if s <= total - ramp:
+        return t_ramp + (s - ramp) / top
+    return t_total - math.sqrt(2 * max(total - s, 0.0) / accel)
+
+
 @checked_init
 @dataclass(frozen=True)
 class Waypoints(_Data):
@@ -619,17 +639,18 @@ class Waypoints(_Data):
     cubic spline that starts and stops at rest (zero velocity at the first and the last
     waypoint) and is held at the last one afterwards.
 
-    Give exactly one of `speed`: the cruise speed (m/s; rad/s for a 1-DOF yaw path), each leg
-    timed by its chord length (the distance between the x, y, z of its ends) over `speed` from
-    t = 0; and `times`: when each waypoint is passed (s, strictly increasing). Angles are
-    unwrapped first. Because the path starts and stops at rest, its top speed is above
-    `speed` on the first and last legs (about 1.5x on a straight two-point path).
+    Give exactly one of `speed`: the cruise speed (m/s; rad/s for a 1-DOF yaw path), the
+    waypoints timed along their chord lengths (the distance between the x, y, z of a leg's
+    ends) by a trapezoidal speed profile from t = 0: from rest up to `speed` at `accel`
+    (m/s^2, default 0.05), cruise, and down to rest at the last waypoint; and `times`: when
+    each waypoint is passed (s, strictly increasing). Angles are unwrapped first.
     """
 
     KIND = "waypoints"
     points: Tuple[Vec, ...] = ()
     speed: Optional[float] = None
     times: Optional[Vec] = None
+    accel: float = WAYPOINT_ACCEL
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -639,18 +660,17 @@ class Waypoints(_Data):
                 f"invalid parameter `trajectory.speed` = {self.speed!r} (times = "
                 f"{self.times!r}): expected exactly one of `speed` (m/s) and `times` (s)")
         if self.speed is not None:
-            if not _real(self.speed) or not math.isfinite(self.speed) or self.speed <= 0:
-                raise _core.ParameterError(
-                    f"invalid parameter `trajectory.speed` = {self.speed!r}: expected a "
-                    "cruise speed > 0 (m/s)")
-            for i in range(1, len(self.points)):
-                a, b = self.points[i - 1], self.points[i]
-                pos = slice(0, 3) if len(a) == 6 else slice(None)
-                if math.dist(a[pos], b[pos]) == 0.0:
+            for name, v in (("speed", self.speed), ("accel", self.accel)):
+                if not _real(v) or not math.isfinite(v) or v <= 0:
                     raise _core.ParameterError(
-                        f"invalid parameter `trajectory.points[{i}]` = {list(b)!r}: expected "
-                        f"a position other than points[{i - 1}]'s (a leg of length > 0), or "
-                        "`times` instead of `speed`")
+                        f"invalid parameter `trajectory.{name}` = {v!r}: expected a number > 0 "
+                        f"({'m/s' if name == 'speed' else 'm/s^2'})")
+            for i, d in enumerate(self._legs(), start=1):
+                if d == 0.0:
+                    raise _core.ParameterError(
+                        f"invalid parameter `trajectory.points[{i}]` = {list(self.points[i])!r}: "
+                        f"expected a position other than points[{i - 1}]'s (a leg of length > "
+                        "0), or `times` instead of `speed`")
         else:
             _check_times("trajectory.times", self.times, 2)
             if len(self.times) != len(self.points):  # type: ignore[arg-type]
@@ -658,23 +678,30 @@ class Waypoints(_Data):
                     f"invalid parameter `trajectory.times`: {len(self.times)} times for "  # type: ignore[arg-type]
                     f"{len(self.points)} waypoints: expected one time per waypoint")
 
+    def _legs(self) -> List[float]:
+        """Chord length of each leg (m; rad for a 1-DOF yaw path, unwrapped)."""
+        out = []
+        for a, b in zip(self.points, self.points[1:]):
+            if len(a) == 1:
+                out.append(abs(math.remainder(b[0] - a[0], 2 * math.pi)))
+            else:
+                pos = slice(0, 3) if len(a) == 6 else slice(None)
+                out.append(math.dist(a[pos], b[pos]))
+        return out
+
     def to_dict(self) -> Dict[str, Any]:
         d = super().to_dict()
         return {k: v for k, v in d.items() if v is not None}
 
     def leg_times(self) -> Tuple[float, ...]:
-        """When each waypoint is passed (s): `times`, or the chord lengths over `speed`."""
+        """When each waypoint is passed (s): `times`, or the speed profile's."""
         if self.times is not None:
             return tuple(float(x) for x in self.times)
-        out = [0.0]
-        for a, b in zip(self.points, self.points[1:]):
-            pos = slice(0, 3) if len(a) == 6 else slice(None)
-            if len(a) == 1:  # the yaw of a 1-DOF path: the unwrapped angle
-                d = abs(math.remainder(b[0] - a[0], 2 * math.pi))
-            else:
-                d = math.dist(a[pos], b[pos])
-            out.append(out[-1] + d / float(self.speed))  # type: ignore[arg-type]
-        return tuple(out)
+        s = [0.0]
+        for d in self._legs():
+            s.append(s[-1] + d)
+        return tuple(profile_time(x, s[-1], float(self.speed), float(self.accel))  # type: ignore[arg-type]
+                     for x in s)
 
 
 Trajectory = Union[Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled, Waypoints]
@@ -1549,6 +1576,6 @@ __all__ = [
     "Backstepping", "ComputedTorque", "Constant", "Controller", "Current", "Ellipse",
     "FigureEight", "Fossen6Vehicle", "RegionPotential", "Sampled", "Scenario", "Thrusters",
     "NameResolver", "ThrusterDynamics", "Trajectory", "Vehicle", "Waypoints", "YawExp",
-    "YawTwoStep", "YawVehicle", "presets", "INTERPOLATIONS",
+    "YawTwoStep", "YawVehicle", "presets", "INTERPOLATIONS", "WAYPOINT_ACCEL", "profile_time",
     "resolve_name", "scenario_from", "set_name_resolver",
 ]

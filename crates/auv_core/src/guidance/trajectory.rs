@@ -1,7 +1,7 @@
 //! Desired trajectories η_d(t): the paper's ellipse and figure eight (§5.1), the yaw references
 //! of Eq. 29 and Eq. 30 (§5.2), a constant set-point, and a user's path, given as samples
 //! (a C² cubic spline through them by default, or linear interpolation) or as waypoints (a C²
-//! cubic spline at rest at both ends, timed by a cruise speed or given times). A user's path
+//! cubic spline at rest at both ends, timed by a speed profile or given times). A user's path
 //! is held constant outside its time span. Positions in m (NED), angles in rad.
 
 use super::is_angle;
@@ -100,7 +100,7 @@ pub enum Trajectory {
     /// joined as [`SampledPath::interpolation`] says (a cubic spline by default).
     Sampled(SampledPath),
     /// Waypoints `points[i]` (one row of DOF values), passed at rest at the first and the last
-    /// and joined by a C² cubic spline, timed by a cruise `speed` or by `times`.
+    /// and joined by a C² cubic spline, timed by a cruise `speed` (and `accel`) or by `times`.
     Waypoints(WaypointPath),
 }
 
@@ -222,14 +222,43 @@ fn sampled_fit(spec: &SampledSpec) -> Result<CubicSpline> {
 pub struct WaypointSpec {
     /// One row of DOF values per waypoint (m, rad), at least two.
     pub points: Vec<Vec<f64>>,
-    /// Cruise speed (m/s; rad/s for a 1-DOF yaw path): leg k takes its chord length (the
-    /// distance between the positions x, y, z of a 6-DOF path; the angle of a 1-DOF one) over
-    /// `speed`, from t = 0.
+    /// Cruise speed (m/s; rad/s for a 1-DOF yaw path). The waypoints are timed along their
+    /// chord lengths (the distance between the positions x, y, z of a 6-DOF path; the angle
+    /// of a 1-DOF one) by a trapezoidal speed profile from t = 0: from rest up to `speed` at
+    /// `accel`, cruise, and down to rest at the last waypoint (see [`profile_time`]).
     #[serde(default)]
     pub speed: Option<f64>,
+    /// The profile's acceleration (m/s²; rad/s²), with `speed`.
+    #[serde(default = "waypoint_accel")]
+    pub accel: f64,
     /// Or the times (s) at which the waypoints are passed, strictly increasing.
     #[serde(default)]
     pub times: Option<Vec<f64>>,
+}
+
+/// The default acceleration of the waypoints' speed profile (m/s²): 0.05, about the derived
+/// a_max of ODIN (2.5 % of a horizontal DOF's capacity over its mass).
+pub const WAYPOINT_ACCEL: f64 = 0.05;
+
+fn waypoint_accel() -> f64 {
+    WAYPOINT_ACCEL
+}
+
+/// When a trapezoidal speed profile over a path of length `total` (from rest, up to `speed`
+/// at `accel`, cruise, down to rest at `accel` at the end; a triangle when the path is too
+/// short to reach `speed`) has covered the distance `s` (s).
+pub fn profile_time(s: f64, total: f64, speed: f64, accel: f64) -> f64 {
+    let ramp = (speed * speed / (2.0 * accel)).min(0.5 * total); // distance to reach the top
+    let top = (2.0 * accel * ramp).sqrt();
+    let t_ramp = top / accel;
+    let t_total = 2.0 * t_ramp + (total - 2.0 * ramp) / top;
+    if s <= ramp {
+        (2.0 * s.max(0.0) / accel).sqrt()
+    } else if s <= total - ramp {
+        t_ramp + (s - ramp) / top
+    } else {
+        t_total - (2.0 * (total - s).max(0.0) / accel).sqrt()
+    }
 }
 
 /// A waypoint path: its spec, the times of its waypoints and the spline through them.
@@ -266,11 +295,12 @@ impl std::fmt::Debug for WaypointPath {
 }
 
 impl WaypointPath {
-    /// Waypoints timed by a cruise speed (m/s).
+    /// Waypoints timed by a cruise speed (m/s) and the default acceleration.
     pub fn with_speed(points: Vec<Vec<f64>>, speed: f64) -> Self {
         WaypointSpec {
             points,
             speed: Some(speed),
+            accel: WAYPOINT_ACCEL,
             times: None,
         }
         .into()
@@ -281,6 +311,7 @@ impl WaypointPath {
         WaypointSpec {
             points,
             speed: None,
+            accel: WAYPOINT_ACCEL,
             times: Some(times),
         }
         .into()
@@ -323,9 +354,10 @@ fn waypoint_times(spec: &WaypointSpec, points: &[Vec<f64>]) -> Result<Vec<f64>> 
     match (spec.speed, &spec.times) {
         (Some(v), None) => {
             check_positive("trajectory.speed", v)?;
+            check_positive("trajectory.accel", spec.accel)?;
             let pos = if dof == 6 { 0..3 } else { 0..dof };
-            let mut t = Vec::with_capacity(n);
-            t.push(0.0);
+            let mut s = Vec::with_capacity(n);
+            s.push(0.0);
             for k in 1..n {
                 let len = pos
                     .clone()
@@ -343,9 +375,12 @@ fn waypoint_times(spec: &WaypointSpec, points: &[Vec<f64>]) -> Result<Vec<f64>> 
                         ),
                     ));
                 }
-                t.push(t[k - 1] + len / v);
+                s.push(s[k - 1] + len);
             }
-            Ok(t)
+            let total = s[n - 1];
+            Ok(s.iter()
+                .map(|&x| profile_time(x, total, v, spec.accel))
+                .collect())
         }
         (None, Some(t)) => {
             if t.len() != n {
@@ -512,6 +547,7 @@ impl Trajectory {
             }
             if let Some(v) = w.speed {
                 check_positive("trajectory.speed", v)?;
+                check_positive("trajectory.accel", w.accel)?;
             }
             if let Some(t) = &w.times {
                 for (i, x) in t.iter().enumerate() {
@@ -839,7 +875,8 @@ mod tests {
         }
     }
 
-    /// Waypoints with a cruise speed: leg times are chord lengths (x, y, z) over the speed,
+    /// Waypoints with a cruise speed: the legs are timed along their chord lengths (x, y, z)
+    /// by the trapezoidal profile (0.05 m/s² up to the speed, down at the end);
     /// the path passes every waypoint at its time, at rest at both ends, and is held beyond.
     #[test]
     fn waypoints_are_timed_by_chord_length_and_start_and_stop_at_rest() {
@@ -851,7 +888,16 @@ mod tests {
         ];
         let w = WaypointPath::with_speed(pts.clone(), 0.5);
         let times = w.times().unwrap();
-        assert_eq!(times, vec![0.0, 10.0, 14.0, 24.0]);
+        // legs of 5, 2 and 5 m (12 m); the profile reaches 0.5 m/s after 10 s and 2.5 m, and
+        // brakes from 9.5 m: the second waypoint at 10 + 2.5 / 0.5 s, the third 3 s later,
+        // the last 10 s after the braking starts
+        let want = [0.0, 15.0, 19.0, 34.0];
+        for (t, w) in times.iter().zip(want) {
+            assert!((t - w).abs() < 1e-12, "{times:?}");
+        }
+        assert!((profile_time(1.0, 12.0, 0.5, 0.05) - 40f64.sqrt()).abs() < 1e-12);
+        // too short to reach the speed: a triangle, 2 √(L / a)
+        assert!((profile_time(1.0, 1.0, 0.5, 0.05) - 2.0 * 20f64.sqrt()).abs() < 1e-12);
         let tr = Trajectory::Waypoints(w);
         assert!(tr.validate(6, 30.0, 0.01).is_ok());
         for (k, &x) in times.iter().enumerate() {
