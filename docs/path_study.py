@@ -5,7 +5,8 @@
 - sampled: the same ellipse as ``auvftc.Sampled`` points 0.1 s apart from t0 = 0.037 s (off
   the 0.01 s control grid and the 0.05 s envelope grid), cubic spline (the default);
 - waypoints: 24 points a lap on the same ellipse as ``auvftc.Waypoints`` at 0.7 m/s (the
-  ellipse's mean speed is 0.69 m/s), at rest at both ends.
+  ellipse's mean speed is 0.69 m/s) and at 0.5 m/s, from rest at 0.05 m/s^2 (the default
+  profile).
 
 Every form runs the cells of ``auvftc ftc-sweep`` (every thruster x {total, stuck 0, stuck
 +-25 %, loss 0.5-0.95}, onset uniform in 10-90 s, model factor uniform in 0.5-1.0, the paper's
@@ -13,9 +14,9 @@ current, 120 s) with the recommended pipeline (constrained allocation, thruster-
 estimation, robust guidance), the same draws for the three forms (paired runs). Success:
 finished, and z1 and e inside the region at every step from onset + 15 s.
 
-    python docs/path_study.py [runs_per_cell] [seed] [threads]    # defaults: 25, 2412, 1
+    python docs/path_study.py [runs_per_cell] [seed] [threads]    # defaults: 20, 2412, 1
 
-25 runs a cell is 1,000 runs a form, 3,000 in all: about 4 minutes on one core here.
+20 runs a cell is 800 runs a form, 3,200 in all: about 7 minutes on one core here.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from typing import Dict, List
+from typing import Dict
 
 import numpy as np
 
@@ -35,7 +36,7 @@ T_FINAL = 120.0  # s: a fault at 90 s keeps its 15 s recovery window
 SAMPLE_DT = 0.1  # s between samples
 SAMPLE_T0 = 0.037  # s: the first sample, off every grid
 PER_LAP = 24  # waypoints a lap
-SPEED = 0.7  # m/s, the waypoints' cruise speed
+SPEEDS = (0.7, 0.5)  # m/s, the waypoints' cruise speeds
 
 
 def base() -> auvftc.Scenario:
@@ -55,30 +56,30 @@ def sampled(tr: auvftc.Ellipse) -> auvftc.Sampled:
     return auvftc.Sampled(t, _ellipse_rows(tr, tr.omega * t))
 
 
-def waypoints(tr: auvftc.Ellipse) -> auvftc.Waypoints:
-    """PER_LAP points a lap on the ellipse from its start, enough to last past T_FINAL at
-    SPEED."""
-    pts: List[np.ndarray] = []
-    k, t = 0, 0.0
-    while t <= T_FINAL + 1.0:
-        p = _ellipse_rows(tr, np.array([2 * math.pi * k / PER_LAP]))[0]
-        if pts:
-            t += float(np.linalg.norm(p[:3] - pts[-1][:3])) / SPEED
-        pts.append(p)
+def waypoints(tr: auvftc.Ellipse, speed: float) -> auvftc.Waypoints:
+    """PER_LAP points a lap on the ellipse from its start at `speed` (m/s), enough that the
+    path starts braking (at the default 0.05 m/s^2) only after T_FINAL."""
+    k = int(T_FINAL * tr.omega / (2 * math.pi) * PER_LAP)
+    while True:
+        wp = auvftc.Waypoints(_ellipse_rows(tr, 2 * math.pi * np.arange(k) / PER_LAP),
+                              speed=speed)
+        if wp.leg_times()[-1] > T_FINAL + speed / wp.accel + 1.0:
+            return wp
         k += 1
-    return auvftc.Waypoints(np.array(pts), speed=SPEED)
 
 
 def forms() -> Dict[str, auvftc.Scenario]:
     b = base()
-    return {"analytic": b,
-            f"sampled ({SAMPLE_DT:g} s from t0 = {SAMPLE_T0:g} s)":
-                b.replace(trajectory=sampled(b.trajectory)),
-            f"waypoints ({PER_LAP} a lap, {SPEED:g} m/s)":
-                b.replace(trajectory=waypoints(b.trajectory))}
+    out = {"analytic": b,
+           f"sampled ({SAMPLE_DT:g} s from t0 = {SAMPLE_T0:g} s)":
+               b.replace(trajectory=sampled(b.trajectory))}
+    for v in SPEEDS:
+        out[f"waypoints ({PER_LAP} a lap, {v:g} m/s)"] = b.replace(
+            trajectory=waypoints(b.trajectory, v))
+    return out
 
 
-def run(runs_per_cell: int = 25, seed: int = 2412, threads: int = 1) -> Dict[str, dict]:
+def run(runs_per_cell: int = 20, seed: int = 2412, threads: int = 1) -> Dict[str, dict]:
     """Per form: runs, successes, divergences (numerical, physical), the per-run largest
     position error |e| (x, y, z; m, from t = 10 s) and the largest |u_cmd| (N)."""
     out: Dict[str, dict] = {}
@@ -133,7 +134,7 @@ def table(res: Dict[str, dict], runs_per_cell: int, seed: int) -> str:
 
 
 if __name__ == "__main__":
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 25
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 20
     s = int(sys.argv[2]) if len(sys.argv) > 2 else 2412
     th = int(sys.argv[3]) if len(sys.argv) > 3 else 1
     t0 = time.perf_counter()
