@@ -16,7 +16,7 @@ finished, and z1 and e inside the region at every step from onset + 15 s.
 
     python docs/path_study.py [runs_per_cell] [seed] [threads]    # defaults: 20, 2412, 1
 
-20 runs a cell is 800 runs a form, 3,200 in all: about 7 minutes on one core here.
+20 runs a cell is 800 runs a form, 3,200 in all: about 5 minutes on one core here.
 """
 
 from __future__ import annotations

@@ -77,14 +77,18 @@ def helix(dt: float, t_end: float) -> auvftc.Sampled:
 @pytest.mark.parametrize("dt", [0.01, 0.1])
 def test_a_sampled_helix_is_tracked_in_the_region(dt: float) -> None:
     """robust() on the sampled helix (with the yaw wrapped in the samples) stays in the
-    region on e = eta - eta_d after the transient; before the spline, the same helix at 0.01 s
-    diverged (|u_cmd| 1.8e4 N)."""
+    region on e = eta - eta_d after the transient; with the old linear segments (no unwrap,
+    a pulse at each sample) the same samples diverge (the pitch runs away: at 31 s for 0.01 s
+    spacing, at 77 s for 0.1 s)."""
     sc = CASE1.robust().replace(trajectory=helix(dt, 100.0), name="helix")
     s = summary(sc)
     region = np.asarray(sc.metric_region)
     assert s["e_in_region_after"], s["max_abs_e_after"]
     assert np.all(np.asarray(s["max_abs_e_after"]) < 0.7 * region), s["max_abs_e_after"]
     assert s["max_abs_u_cmd"] < 200.0
+    lin = auvftc.simulate(sc.replace(trajectory=sc.trajectory.replace(interpolation="linear")),
+                          log=False)
+    assert lin.status.name == "diverged", lin.status_info
 
 
 def lawnmower(speed: float) -> auvftc.Waypoints:
