@@ -78,8 +78,8 @@ def helix(dt: float, t_end: float) -> auvftc.Sampled:
 def test_a_sampled_helix_is_tracked_in_the_region(dt: float) -> None:
     """robust() on the sampled helix (with the yaw wrapped in the samples) stays in the
     region on e = eta - eta_d after the transient; with the old linear segments (no unwrap,
-    a pulse at each sample) the same samples diverge (the pitch runs away: at 31 s for 0.01 s
-    spacing, at 77 s for 0.1 s)."""
+    a pulse at each sample) the same samples lose the vehicle (the pitch runs away: at 31 s
+    for 0.01 s spacing, at 77 s for 0.1 s)."""
     sc = CASE1.robust().replace(trajectory=helix(dt, 100.0), name="helix")
     s = summary(sc)
     region = np.asarray(sc.metric_region)
@@ -88,7 +88,8 @@ def test_a_sampled_helix_is_tracked_in_the_region(dt: float) -> None:
     assert s["max_abs_u_cmd"] < 200.0
     lin = auvftc.simulate(sc.replace(trajectory=sc.trajectory.replace(interpolation="linear")),
                           log=False)
-    assert lin.status.name == "diverged", lin.status_info
+    assert lin.status.name != "finished" and not lin.summary["e_in_region_after"], \
+        lin.status_info
 
 
 def lawnmower(speed: float) -> auvftc.Waypoints:
