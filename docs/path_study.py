@@ -16,7 +16,7 @@ finished, and z1 and e inside the region at every step from onset + 15 s.
 
     python docs/path_study.py [runs_per_cell] [seed] [threads]    # defaults: 20, 2412, 1
 
-20 runs a cell is 800 runs a form, 3,200 in all: about 5 minutes on one core here.
+20 runs a cell is 800 runs a form, 3,200 in all: 4-8 minutes on one core here.
 """
 
 from __future__ import annotations
@@ -80,14 +80,15 @@ def forms() -> Dict[str, auvftc.Scenario]:
 
 
 def run(runs_per_cell: int = 20, seed: int = 2412, threads: int = 1) -> Dict[str, dict]:
-    """Per form: runs, successes, divergences (numerical, physical), the per-run largest
+    """Per form: runs, successes, divergences (numerical, physical), capsizes (roll or pitch
+    past the scenario's attitude limits), the per-run largest
     position error |e| (x, y, z; m, from t = 10 s) and the largest |u_cmd| (N)."""
     out: Dict[str, dict] = {}
     for name, sc0 in forms().items():
         limit = float(min(max(abs(a), b) for a, b in zip(sc0.thrusters.u_min,
                                                           sc0.thrusters.u_max)))
         acc = {"runs": 0, "success": 0, "diverged": 0, "numerical": 0, "physical": 0,
-               "e": [], "u": 0.0, "ok": []}
+               "capsized": 0, "e": [], "u": 0.0, "ok": []}
         for th in range(sc0.n_thrusters):
             for ki, kind in enumerate(KINDS):
                 prof, extra = _kind(kind, limit)
@@ -105,6 +106,7 @@ def run(runs_per_cell: int = 20, seed: int = 2412, threads: int = 1) -> Dict[str
                 acc["diverged"] += int(np.count_nonzero(mc["status"] == "diverged"))
                 acc["numerical"] += int(np.count_nonzero(mc["diverged_kind"] == "numerical"))
                 acc["physical"] += int(np.count_nonzero(mc["diverged_kind"] == "physical"))
+                acc["capsized"] += int(np.count_nonzero(mc["status"] == "capsized"))
                 e = np.max(np.asarray(mc["max_abs_e_after"])[:, :3], axis=1)
                 acc["e"].extend(e.tolist())
                 acc["u"] = max(acc["u"], float(np.nanmax(mc["max_abs_u_cmd"])))
@@ -114,16 +116,16 @@ def run(runs_per_cell: int = 20, seed: int = 2412, threads: int = 1) -> Dict[str
 
 def table(res: Dict[str, dict], runs_per_cell: int, seed: int) -> str:
     ref = np.array(next(iter(res.values()))["ok"])
-    lines = ["| path | runs | success | diverged (numerical / physical) | "
+    lines = ["| path | runs | success | diverged (numerical / physical) | capsized | "
              "max position \\|e\\| from 10 s: median / p95 / worst (m) | "
              "outcome differs from analytic (runs) | max \\|u_cmd\\| (N) |",
-             "|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|"]
     for name, a in res.items():
         e = np.asarray(a["e"], float)
         differ = int(np.count_nonzero(np.array(a["ok"]) != ref))
         lines.append(
             f"| {name} | {a['runs']} | {100 * a['success'] / a['runs']:.1f} % | "
-            f"{a['diverged']} ({a['numerical']} / {a['physical']}) | "
+            f"{a['diverged']} ({a['numerical']} / {a['physical']}) | {a['capsized']} | "
             f"{np.nanmedian(e):.3f} / {np.nanpercentile(e, 95):.3f} / {np.nanmax(e):.3f} | "
             f"{differ} | {a['u']:.0f} |")
     lines.append("")
