@@ -530,18 +530,181 @@ class Constant(_Data):
     value: Vec = ()
 
 
+#: How ``Sampled`` joins its samples (``docs/guidance.md``, "Paths from samples and
+#: waypoints").
+INTERPOLATIONS: Tuple[str, ...] = ("cubic", "linear")
+
+
+def _real(x: Any) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
+def _check_times(name: str, t: Any, need: int) -> None:
+    """`t`: at least `need` finite, strictly increasing numbers (s)."""
+    if not isinstance(t, tuple) or not all(_real(x) for x in t):
+        raise _core.ParameterError(
+            f"invalid parameter `{name}` = {t!r}: expected a list of times (s)")
+    if len(t) < need:
+        raise _core.ParameterError(
+            f"invalid parameter `{name}` = {list(t)!r}: expected at least {need} times")
+    for i, x in enumerate(t):
+        if not math.isfinite(x):
+            raise _core.ParameterError(
+                f"invalid parameter `{name}[{i}]` = {x}: expected a finite time (s)")
+        if i and not x > t[i - 1]:
+            raise _core.ParameterError(
+                f"invalid parameter `{name}[{i}]` = {x}: expected strictly increasing times "
+                f"(after {name}[{i - 1}] = {t[i - 1]})")
+
+
+def _check_rows(name: str, rows: Any, need: int, what: str) -> None:
+    """`rows`: at least `need` rows of finite numbers, all of the first row's length."""
+    if not isinstance(rows, tuple) or not all(
+            isinstance(r, tuple) and all(_real(x) for x in r) for r in rows):
+        raise _core.ParameterError(
+            f"invalid parameter `{name}` = {rows!r}: expected a list of rows of numbers (one "
+            "value per DOF: x, y, z (m), roll, pitch, yaw (rad); or the yaw of a 1-DOF model)")
+    if len(rows) < need:
+        raise _core.ParameterError(
+            f"invalid parameter `{name}`: {len(rows)} {what}: expected at least {need}")
+    for i, r in enumerate(rows):
+        if len(r) != len(rows[0]):
+            raise _core.ParameterError(
+                f"invalid parameter `{name}[{i}]` = {list(r)!r}: expected {len(rows[0])} "
+                f"values, as in {name}[0]")
+        for j, x in enumerate(r):
+            if not math.isfinite(x):
+                raise _core.ParameterError(
+                    f"invalid parameter `{name}[{i}][{j}]` = {x}: expected a finite number")
+
+
 @checked_init
 @dataclass(frozen=True)
 class Sampled(_Data):
-    """A user's trajectory: rows `values[i]` (one per DOF) at strictly increasing times `t[i]`
-    (s), linearly interpolated and held outside [t[0], t[-1]]."""
+    """A user's trajectory: rows `values[i]` (one per DOF: m, rad) at strictly increasing
+    times `t[i]` (s), at any spacing and phase, held outside [t[0], t[-1]].
+
+    interpolation: "cubic" (default): a C² cubic spline through the samples (not-a-knot ends),
+    with analytic velocity and acceleration, angle samples unwrapped first; "linear": straight
+    segments, derivatives by central differences (an acceleration pulse at each sample; the
+    behaviour before the spline, kept for whoever needs it). Cubic needs at least 2 samples.
+    """
 
     KIND = "sampled"
     t: Vec = ()
     values: Tuple[Vec, ...] = ()
+    interpolation: str = "cubic"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_choice("trajectory.interpolation", self.interpolation, INTERPOLATIONS)
+        need = 2 if self.interpolation == "cubic" else 1
+        _check_rows("trajectory.values", self.values, 0, "rows")
+        _check_times("trajectory.t", self.t, 0)
+        if len(self.t) != len(self.values) or len(self.t) < need:
+            raise _core.ParameterError(
+                f"invalid parameter `trajectory.t` = {len(self.t)} times for "
+                f"{len(self.values)} rows of values: expected as many times as rows, at least "
+                f"{need}" + (" for the cubic spline (or interpolation='linear')"
+                             if need == 2 else ""))
+        _check_rows("trajectory.values", self.values, need, "rows")
+        _check_times("trajectory.t", self.t, need)
 
 
-Trajectory = Union[Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled]
+#: The default acceleration of the waypoints' speed profile (m/s^2; the core's
+#: ``WAYPOINT_ACCEL``): about ODIN's derived a_max.
+WAYPOINT_ACCEL = 0.05
+
+
+def profile_time(s: float, total: float, speed: float, accel: float) -> float:
+    """When a trapezoidal speed profile over a path of length `total` (from rest up to `speed`
+    at `accel`, cruise, down to rest at `accel` at the end; a triangle when the path is too
+    short to reach `speed`) has covered the distance `s` (s; m, m/s, m/s^2)."""
+    ramp = min(speed * speed / (2 * accel), 0.5 * total)
+    top = math.sqrt(2 * accel * ramp)
+    t_ramp = top / accel
+    t_total = 2 * t_ramp + (total - 2 * ramp) / top
+    if s <= ramp:
+        return math.sqrt(2 * max(s, 0.0) / accel)
+    if s <= total - ramp:
+        return t_ramp + (s - ramp) / top
+    return t_total - math.sqrt(2 * max(total - s, 0.0) / accel)
+
+
+@checked_init
+@dataclass(frozen=True)
+class Waypoints(_Data):
+    """A user's path through waypoints `points[i]` (one row per waypoint, one value per DOF:
+    x, y, z (m), roll, pitch, yaw (rad); a 1-DOF model: the yaw), passed in order by a C²
+    cubic spline that starts and stops at rest (zero velocity at the first and the last
+    waypoint) and is held at the last one afterwards.
+
+    Give exactly one of `speed`: the cruise speed (m/s; rad/s for a 1-DOF yaw path), the
+    waypoints timed along their chord lengths (the distance between the x, y, z of a leg's
+    ends) by a trapezoidal speed profile from t = 0: from rest up to `speed` at `accel`
+    (m/s^2, default 0.05), cruise, and down to rest at the last waypoint; and `times`: when
+    each waypoint is passed (s, strictly increasing). Angles are unwrapped first.
+    """
+
+    KIND = "waypoints"
+    points: Tuple[Vec, ...] = ()
+    speed: Optional[float] = None
+    times: Optional[Vec] = None
+    accel: float = WAYPOINT_ACCEL
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_rows("trajectory.points", self.points, 2, "waypoints")
+        if (self.speed is None) == (self.times is None):
+            raise _core.ParameterError(
+                f"invalid parameter `trajectory.speed` = {self.speed!r} (times = "
+                f"{self.times!r}): expected exactly one of `speed` (m/s) and `times` (s)")
+        if self.speed is not None:
+            for name, v in (("speed", self.speed), ("accel", self.accel)):
+                if not _real(v) or not math.isfinite(v) or v <= 0:
+                    raise _core.ParameterError(
+                        f"invalid parameter `trajectory.{name}` = {v!r}: expected a number > 0 "
+                        f"({'m/s' if name == 'speed' else 'm/s^2'})")
+            for i, d in enumerate(self._legs(), start=1):
+                if d == 0.0:
+                    raise _core.ParameterError(
+                        f"invalid parameter `trajectory.points[{i}]` = {list(self.points[i])!r}: "
+                        f"expected a position other than points[{i - 1}]'s (a leg of length > "
+                        "0), or `times` instead of `speed`")
+        else:
+            _check_times("trajectory.times", self.times, 2)
+            if len(self.times) != len(self.points):  # type: ignore[arg-type]
+                raise _core.ParameterError(
+                    f"invalid parameter `trajectory.times`: {len(self.times)} times for "  # type: ignore[arg-type]
+                    f"{len(self.points)} waypoints: expected one time per waypoint")
+
+    def _legs(self) -> List[float]:
+        """Chord length of each leg (m; rad for a 1-DOF yaw path, unwrapped)."""
+        out = []
+        for a, b in zip(self.points, self.points[1:]):
+            if len(a) == 1:
+                out.append(abs(math.remainder(b[0] - a[0], 2 * math.pi)))
+            else:
+                pos = slice(0, 3) if len(a) == 6 else slice(None)
+                out.append(math.dist(a[pos], b[pos]))
+        return out
+
+    def to_dict(self) -> Dict[str, Any]:
+        d = super().to_dict()
+        return {k: v for k, v in d.items() if v is not None}
+
+    def leg_times(self) -> Tuple[float, ...]:
+        """When each waypoint is passed (s): `times`, or the speed profile's."""
+        if self.times is not None:
+            return tuple(float(x) for x in self.times)
+        s = [0.0]
+        for d in self._legs():
+            s.append(s[-1] + d)
+        return tuple(profile_time(x, s[-1], float(self.speed), float(self.accel))  # type: ignore[arg-type]
+                     for x in s)
+
+
+Trajectory = Union[Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled, Waypoints]
 
 # ----------------------------------------------------------------------------------------------
 # The beyond-the-paper pipeline: allocation, fault estimation, guidance
@@ -1196,7 +1359,8 @@ def _merge(base: Dict[str, Any], over: Dict[str, Any]) -> Dict[str, Any]:
 _VEHICLES = {"fossen6": Fossen6Vehicle, "yaw1": YawVehicle}
 _CONTROLLERS = {"backstepping": Backstepping, "rpf": RegionPotential,
                 "computed_torque": ComputedTorque}
-_TRAJECTORIES = {c.KIND: c for c in (Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled)}
+_TRAJECTORIES = {c.KIND: c for c in (Ellipse, FigureEight, YawExp, YawTwoStep, Constant, Sampled,
+                                     Waypoints)}
 
 
 def _build(d: Any, table: Dict[str, type], what: str) -> Any:
@@ -1411,7 +1575,7 @@ __all__ = [
     "Allocation", "FaultEstimation", "Guidance", "MetricWarning", "warn_metrics",
     "Backstepping", "ComputedTorque", "Constant", "Controller", "Current", "Ellipse",
     "FigureEight", "Fossen6Vehicle", "RegionPotential", "Sampled", "Scenario", "Thrusters",
-    "NameResolver", "ThrusterDynamics", "Trajectory", "Vehicle", "YawExp", "YawTwoStep",
-    "YawVehicle", "presets",
+    "NameResolver", "ThrusterDynamics", "Trajectory", "Vehicle", "Waypoints", "YawExp",
+    "YawTwoStep", "YawVehicle", "presets", "INTERPOLATIONS", "WAYPOINT_ACCEL", "profile_time",
     "resolve_name", "scenario_from", "set_name_resolver",
 ]
