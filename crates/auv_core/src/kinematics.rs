@@ -207,7 +207,17 @@ pub fn J_all(
     eta: &Vector6<f64>,
     nu: &Vector6<f64>,
 ) -> Result<(Matrix6<f64>, Matrix6<f64>, Vector6<f64>)> {
-    let tr = Trig::of(eta);
+    J_all_trig(&Trig::of(eta), eta, nu)
+}
+
+/// [`J_all`] from the trigonometric functions `tr` of η (shared with g(η)).
+#[allow(non_snake_case)]
+#[inline]
+pub fn J_all_trig(
+    tr: &Trig,
+    eta: &Vector6<f64>,
+    nu: &Vector6<f64>,
+) -> Result<(Matrix6<f64>, Matrix6<f64>, Vector6<f64>)> {
     let r = tr.rzyx();
     let t = tr.tzyx(eta[4])?;
     let j = block_diag(&r, &t);

@@ -55,6 +55,36 @@ pub trait Vehicle<const N: usize>: Clone + Send + Sync {
     ) -> Result<(SMatrix<f64, N, N>, SMatrix<f64, N, N>, SVector<f64, N>)> {
         Ok((self.J(eta)?, self.J_inv(eta), self.J_dot(eta, nu)? * nu))
     }
+    /// (J, J⁻¹, J̇ν, n̂) with n̂ = [`Vehicle::forces`](η, ν, ν): the model-based controller's
+    /// per-step terms at once; vehicles may share work (the trigonometric functions).
+    #[allow(non_snake_case, clippy::type_complexity)]
+    fn J_all_forces(
+        &self,
+        eta: &SVector<f64, N>,
+        nu: &SVector<f64, N>,
+    ) -> Result<(
+        SMatrix<f64, N, N>,
+        SMatrix<f64, N, N>,
+        SVector<f64, N>,
+        SVector<f64, N>,
+    )> {
+        let (j, j_inv, j_dot_nu) = self.J_all(eta, nu)?;
+        Ok((j, j_inv, j_dot_nu, self.forces(eta, nu, nu)))
+    }
+    /// [`Vehicle::forces`](η, ν, ν − ν_c) for each earth-frame current of `vc_earth`
+    /// (ν_c = [`Vehicle::current_body`]): the motion estimator's model and its Jacobian in
+    /// the current at one state; vehicles may share work between them.
+    fn forces_in_currents<const K: usize>(
+        &self,
+        eta: &SVector<f64, N>,
+        nu: &SVector<f64, N>,
+        vc_earth: &[Vector3<f64>; K],
+    ) -> [SVector<f64, N>; K] {
+        std::array::from_fn(|k| {
+            let nu_r = *nu - self.current_body(eta, &vc_earth[k]);
+            self.forces(eta, nu, &nu_r)
+        })
+    }
     /// (η̇, ν̇) of Eq. 1 with the earth-frame current `vc_earth`; vehicles may share work.
     fn state_derivative(
         &self,
@@ -148,9 +178,28 @@ pub fn m2c(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Matrix6<f64> {
     c
 }
 
-#[inline]
+/// M x for a 6×6 M, accumulated over the columns in order, y = ((M₀ x₀ + M₁ x₁) + …) + M₅ x₅
+/// (Mⱼ the columns): the same operations in the same order as nalgebra's `m * x`, so the same
+/// bits, without its generic loop (the plant evaluates three of these per RK4 stage).
+#[inline(always)]
+pub fn mul6(m: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
+    let c = m.as_slice();
+    let mut y = [0.0f64; 6];
+    for (i, yi) in y.iter_mut().enumerate() {
+        *yi = c[i] * x[0];
+    }
+    for j in 1..6 {
+        let col = &c[6 * j..6 * j + 6];
+        for i in 0..6 {
+            y[i] += col[i] * x[j];
+        }
+    }
+    Vector6::from(y)
+}
+
+#[inline(always)]
 fn m2c_ab(m: &Matrix6<f64>, nu: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let mv = m * nu;
+    let mv = mul6(m, nu);
     (
         Vector3::new(mv[0], mv[1], mv[2]),
         Vector3::new(mv[3], mv[4], mv[5]),
@@ -158,7 +207,7 @@ fn m2c_ab(m: &Matrix6<f64>, nu: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 /// C(ν) ν from [`m2c`] without forming the matrix: [−a × ν2, −a × ν1 − b × ν2].
-#[inline]
+#[inline(always)]
 pub fn m2c_times(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     let (a, b) = m2c_ab(m, nu);
     let nu1 = Vector3::new(nu[0], nu[1], nu[2]);
@@ -319,6 +368,25 @@ impl Fossen6 {
         Matrix6::from_diagonal(&(self.d_lin + self.d_quad.component_mul(&nu_r.abs())))
     }
 
+    /// C_RB(ν)ν + C_A(ν_r)ν_r + D(ν_r)ν_r + g(η) with the trigonometric functions of η given.
+    #[inline(always)]
+    fn forces_trig(
+        &self,
+        tr: &kinematics::Trig,
+        nu: &Vector6<f64>,
+        nu_r: &Vector6<f64>,
+    ) -> Vector6<f64> {
+        let damping = (self.d_lin + self.d_quad.component_mul(&nu_r.abs())).component_mul(nu_r);
+        let g = gvect_trig(
+            self.params.weight,
+            self.params.buoyancy,
+            &self.r_g,
+            &self.r_b,
+            tr,
+        );
+        m2c_times(&self.m_rb, nu) + m2c_times(&self.m_a, nu_r) + damping + g
+    }
+
     /// g(η) (Fossen 2011, Eq. 4.6).
     pub fn gvect(&self, eta: &Vector6<f64>) -> Vector6<f64> {
         gvect(
@@ -340,9 +408,31 @@ impl Vehicle<6> for Fossen6 {
     }
     #[inline]
     fn forces(&self, eta: &Vector6<f64>, nu: &Vector6<f64>, nu_r: &Vector6<f64>) -> Vector6<f64> {
-        // (state_derivative shares the trigonometric functions; this form serves the controller)
-        let damping = (self.d_lin + self.d_quad.component_mul(&nu_r.abs())).component_mul(nu_r);
-        m2c_times(&self.m_rb, nu) + m2c_times(&self.m_a, nu_r) + damping + self.gvect(eta)
+        // (state_derivative and J_all_forces share the trigonometric functions)
+        self.forces_trig(&kinematics::Trig::of(eta), nu, nu_r)
+    }
+    fn forces_in_currents<const K: usize>(
+        &self,
+        eta: &Vector6<f64>,
+        nu: &Vector6<f64>,
+        vc_earth: &[Vector3<f64>; K],
+    ) -> [Vector6<f64>; K] {
+        let tr = kinematics::Trig::of(eta);
+        let rt = tr.rzyx().transpose();
+        std::array::from_fn(|k| {
+            let v = rt * vc_earth[k];
+            let nu_r = *nu - Vector6::new(v[0], v[1], v[2], 0.0, 0.0, 0.0);
+            self.forces_trig(&tr, nu, &nu_r)
+        })
+    }
+    fn J_all_forces(
+        &self,
+        eta: &Vector6<f64>,
+        nu: &Vector6<f64>,
+    ) -> Result<(Matrix6<f64>, Matrix6<f64>, Vector6<f64>, Vector6<f64>)> {
+        let tr = kinematics::Trig::of(eta);
+        let (j, j_inv, j_dot_nu) = kinematics::J_all_trig(&tr, eta, nu)?;
+        Ok((j, j_inv, j_dot_nu, self.forces_trig(&tr, nu, nu)))
     }
     fn J(&self, eta: &Vector6<f64>) -> Result<Matrix6<f64>> {
         kinematics::J(eta)
@@ -387,18 +477,10 @@ impl Vehicle<6> for Fossen6 {
             nu[4],
             nu[5],
         );
-        let damping = (self.d_lin + self.d_quad.component_mul(&nu_r.abs())).component_mul(&nu_r);
-        let g = gvect_trig(
-            self.params.weight,
-            self.params.buoyancy,
-            &self.r_g,
-            &self.r_b,
-            &tr,
-        );
-        let f = m2c_times(&self.m_rb, nu) + m2c_times(&self.m_a, &nu_r) + damping + g;
+        let f = self.forces_trig(&tr, nu, &nu_r);
         Ok((
             Vector6::new(v1[0], v1[1], v1[2], v2[0], v2[1], v2[2]),
-            self.m_inv * (tau - f),
+            mul6(&self.m_inv, &(tau - f)),
         ))
     }
     fn scaled(&self, factor: f64) -> Result<Self> {

@@ -297,7 +297,10 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
                 self.tau_stuck += b.column(j) * est.stuck_thrust[j];
             }
         }
-        if (eff - self.built_for).abs().max() <= 1e-3 {
+        // the largest |change|, as nalgebra's `abs().max()` folds it (f64::max from the first
+        // component), without the temporary vector
+        let d = |j: usize| (eff[j] - self.built_for[j]).abs();
+        if (1..M).fold(d(0), |m, j| m.max(d(j))) <= 1e-3 {
             return;
         }
         self.built_for = eff;
@@ -306,8 +309,8 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
         // inverse while B_eff has full rank. λ = RANK_RIDGE × the largest diagonal of
         // B_eff W B_effᵀ bounds the gain (≤ 1/(2√λ)) in directions the remaining thrusters can
         // barely act in: with λ = 1e-9 absolute, an unattainable demand became 1e6 N commands
-        let w = SMatrix::<f64, M, M>::from_diagonal(&eff);
-        let bw = self.b_eff * w;
+        // B_eff diag(ê), column by column (a diagonal product: no M×M matrix)
+        let bw = SMatrix::<f64, N, M>::from_fn(|i, j| self.b_eff[(i, j)] * eff[j]);
         let g0 = bw * self.b_eff.transpose();
         let lam = RANK_RIDGE * g0.diagonal().max().max(1e-300);
         let g = g0 + SMatrix::<f64, N, N>::identity() * lam;

@@ -14,37 +14,58 @@
 //! minimum. Warm start: the previous solution and working set, which between control steps
 //! usually are already optimal (one iteration).
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Cholesky, Const, SMatrix, SVector};
 
 /// Penalty factor on the thrust of a lost thruster: drives its command to zero.
 const LOST_PENALTY: f64 = 1e6;
 
+/// The bound variables of a working set as a bit mask.
+#[inline]
+fn mask<const M: usize>(ws: &[i8; M]) -> u64 {
+    ws.iter()
+        .enumerate()
+        .fold(0u64, |m, (i, w)| if *w != 0 { m | (1 << i) } else { m })
+}
+
 /// The minimum of ½ uᵀHu − cᵀu with the variables of the working set `ws` (≠ 0) held at their
 /// values in `u`: H with those rows and columns replaced by identity rows, solved by Cholesky
-/// (fixed size, no allocation). None if H is not positive definite.
+/// (fixed size, no allocation). None if H is not positive definite. The factor depends only on
+/// H and which variables are bound: `cache` keeps the last one (mask, factor), so that a step
+/// whose working set is the previous step's (the usual case) solves without factorising.
 #[inline]
 fn equality_optimum<const M: usize>(
     h: &SMatrix<f64, M, M>,
     c: &SVector<f64, M>,
     ws: &[i8; M],
     u: &SVector<f64, M>,
+    cache: &mut Option<(u64, Cholesky<f64, Const<M>>)>,
 ) -> Option<SVector<f64, M>> {
-    let mut hm = *h;
+    let bound = mask(ws);
     let mut rhs = *c;
-    for i in 0..M {
-        if ws[i] != 0 {
-            rhs -= h.column(i) * u[i];
+    if bound != 0 {
+        for i in 0..M {
+            if ws[i] != 0 {
+                rhs -= h.column(i) * u[i];
+            }
+        }
+        for i in 0..M {
+            if ws[i] != 0 {
+                rhs[i] = u[i];
+            }
         }
     }
-    for i in 0..M {
-        if ws[i] != 0 {
-            hm.row_mut(i).fill(0.0);
-            hm.column_mut(i).fill(0.0);
-            hm[(i, i)] = 1.0;
-            rhs[i] = u[i];
+    if !matches!(cache, Some((m, _)) if *m == bound) {
+        let mut hm = *h;
+        for i in 0..M {
+            if ws[i] != 0 {
+                hm.row_mut(i).fill(0.0);
+                hm.column_mut(i).fill(0.0);
+                hm[(i, i)] = 1.0;
+            }
         }
+        *cache = Some((bound, hm.cholesky()?));
     }
-    Some(hm.cholesky()?.solve(&rhs))
+    cache.as_ref().map(|(_, ch)| ch.solve(&rhs))
 }
 
 /// Solver state: the problem matrices (rebuilt when B_eff changes) and the warm start.
@@ -55,6 +76,10 @@ pub struct Wls<const N: usize, const M: usize> {
     eps: f64,
     max_iter: usize,
     h: SMatrix<f64, M, M>,
+    /// max |H_ij| (the multipliers' tolerance), computed with H.
+    h_abs_max: f64,
+    /// The Cholesky factor of the last working set's reduced H (see `equality_optimum`).
+    factor: Option<(u64, Cholesky<f64, Const<M>>)>,
     bt_wv2: SMatrix<f64, M, N>,
     /// Working set: −1 at the lower bound, +1 at the upper, 0 free.
     ws: [i8; M],
@@ -70,6 +95,8 @@ impl<const N: usize, const M: usize> Wls<N, M> {
             eps,
             max_iter,
             h: SMatrix::identity(),
+            h_abs_max: 1.0,
+            factor: None,
             bt_wv2: SMatrix::zeros(),
             ws: [0; M],
             u: SVector::zeros(),
@@ -85,6 +112,9 @@ impl<const N: usize, const M: usize> Wls<N, M> {
             h[(j, j)] += self.eps * self.wu2[j] * pen;
         }
         self.h = h;
+        // max |H_ij| as nalgebra's `abs().max()` folds it (f64::max from the first entry)
+        self.h_abs_max = h.iter().skip(1).fold(h[0].abs(), |m, x| m.max(x.abs()));
+        self.factor = None;
     }
 
     /// Solve for the demand `v` within [lo, hi]; returns the solution and the iterations used.
@@ -120,6 +150,7 @@ impl<const N: usize, const M: usize> Wls<N, M> {
         lo: &SVector<f64, M>,
         hi: &SVector<f64, M>,
     ) -> (SVector<f64, M>, usize) {
+        assert!(M <= 64, "the working-set mask holds 64 thrusters");
         let c = *c;
         let h = &self.h;
         let mut u = self.u;
@@ -134,11 +165,11 @@ impl<const N: usize, const M: usize> Wls<N, M> {
                 _ => u[i].clamp(lo[i], hi[i]),
             };
         }
-        let g_tol = 1e-12 * (c.abs().max() + h.abs().max());
+        let g_tol = 1e-12 * (c.abs().max() + self.h_abs_max);
         let mut iters = 0;
         for it in 1..=self.max_iter {
             iters = it;
-            let Some(uo) = equality_optimum(h, &c, &ws, &u) else {
+            let Some(uo) = equality_optimum(h, &c, &ws, &u, &mut self.factor) else {
                 break;
             };
             let p = uo - u;

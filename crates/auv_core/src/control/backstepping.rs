@@ -263,10 +263,39 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
         self.started = true;
     }
 
-    /// Eq. 19a–c for a given α̇ (through η̈_R): returns u = u0 + u1 + u2 and φ.
+    /// The parts of Eq. 19b–c that do not depend on α̇ (u1, u2 and their wrenches w1, w2),
+    /// computed once per step: the law is evaluated twice when Eq. 24 is on.
     #[inline]
-    fn law(&self, alpha_dot: &SVector<f64, N>, tm: &Terms<N>) -> Law<N, M> {
+    fn law_bounds(&self, tm: &Terms<N>) -> Bounds<N, M> {
         let (s2, j, j_inv, eta_dot_norm) = (&tm.s2, &tm.j, &tm.j_inv, tm.eta_dot_norm);
+        let b_pinv = &self.thrusters.b_pinv;
+        let m_hat = self.nominal.mass();
+        // Eq. 19b: −B⁺ J^T M̂_η (ρ̂0 + ρ̂1‖η̇‖ + ρ̂2‖η̇‖²) ⊙ sgn(z2), J^T M̂_η = M̂ J⁻¹
+        let r = &self.rho_hat;
+        let bound =
+            (r[0] + r[1] * eta_dot_norm + r[2] * (eta_dot_norm * eta_dot_norm)).component_mul(s2);
+        let w1 = m_hat * (j_inv * bound);
+        let u1 = -(b_pinv * w1);
+        // Eq. 19c (Literal: scaled by φ of the α̇ it is evaluated with, in `law`)
+        let (u2, w2) = match self.settings.fault_compensation {
+            FaultCompensation::Literal => {
+                let w = j.transpose() * r[3].component_mul(s2);
+                (-(b_pinv * w), w)
+            }
+            FaultCompensation::AppliedBound => {
+                let w = j.transpose() * r[3].component_mul(&tm.phi_eta).component_mul(&tm.psi);
+                (-(b_pinv * w), w)
+            }
+            FaultCompensation::Off => (SVector::zeros(), SVector::zeros()),
+        };
+        Bounds { u1, w1, u2, w2 }
+    }
+
+    /// Eq. 19a–c for a given α̇ (through η̈_R): returns u = u0 + u1 + u2 and φ, with u1, u2 of
+    /// [`Backstepping::law_bounds`].
+    #[inline]
+    fn law(&self, alpha_dot: &SVector<f64, N>, tm: &Terms<N>, bd: &Bounds<N, M>) -> Law<N, M> {
+        let (s2, j_inv) = (&tm.s2, &tm.j_inv);
         let st = &self.settings;
         let b_pinv = &self.thrusters.b_pinv;
         let m_hat = self.nominal.mass();
@@ -277,30 +306,25 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
         let w = j_inv.transpose() * tau_b;
         let phi = w.norm();
         let u0 = b_pinv * tau_b;
-
-        // Eq. 19b: −B⁺ J^T M̂_η (ρ̂0 + ρ̂1‖η̇‖ + ρ̂2‖η̇‖²) ⊙ sgn(z2), J^T M̂_η = M̂ J⁻¹
-        let r = &self.rho_hat;
-        let bound =
-            (r[0] + r[1] * eta_dot_norm + r[2] * (eta_dot_norm * eta_dot_norm)).component_mul(s2);
-        let w1 = m_hat * (j_inv * bound);
-        let u1 = -(b_pinv * w1);
         let (u2, w2) = match st.fault_compensation {
-            FaultCompensation::Literal => {
-                let w = j.transpose() * r[3].component_mul(s2);
-                (-(b_pinv * w) * phi, w * phi)
-            }
-            FaultCompensation::AppliedBound => {
-                let w = j.transpose() * r[3].component_mul(&tm.phi_eta).component_mul(&tm.psi);
-                (-(b_pinv * w), w)
-            }
-            FaultCompensation::Off => (SVector::zeros(), SVector::zeros()),
+            FaultCompensation::Literal => (bd.u2 * phi, bd.w2 * phi),
+            _ => (bd.u2, bd.w2),
         };
         Law {
-            u: u0 + u1 + u2,
-            tau: tau_b - w1 - w2,
+            u: u0 + bd.u1 + u2,
+            tau: tau_b - bd.w1 - w2,
             phi,
         }
     }
+}
+
+/// The α̇-independent parts of the law (Eq. 19b–c).
+struct Bounds<const N: usize, const M: usize> {
+    u1: SVector<f64, M>,
+    w1: SVector<f64, N>,
+    /// u2 and w2 (for Literal: before the factor φ).
+    u2: SVector<f64, M>,
+    w2: SVector<f64, N>,
 }
 
 impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Backstepping<N, M, V> {
@@ -319,13 +343,12 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         if first {
             self.reset(eta_d);
         }
-        let (j, j_inv, j_dot_nu) = self.nominal.J_all(eta, nu)?;
+        let (j, j_inv, j_dot_nu, n_hat) = self.nominal.J_all_forces(eta, nu)?;
         if first && self.start == ReferenceStart::Measured {
             self.reference.restart(*eta, j * nu);
         }
         let st = &self.settings;
         let (k, g1) = (st.k, st.g1);
-        let n_hat = self.nominal.forces(eta, nu, nu);
         let eta_dot = j * nu;
         let eta_dot_norm = eta_dot.norm();
         let eta_r = self.reference.eta_r;
@@ -402,7 +425,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         // Eq. 9 with the raw η_d, then α̇ = df/dt + η̈_R
         let eta_r_ddot = self.reference.accel_for(desired);
         let fz = fp.component_mul(&z1_dot);
-        let law_star = self.law(&(fz + eta_r_ddot), &terms);
+        let bounds = self.law_bounds(&terms);
+        let law_star = self.law(&(fz + eta_r_ddot), &terms, &bounds);
         let (lo, hi) = self.thrusters.limits.window(u_prev, self.dt);
         let mut alpha_dot = fz + eta_r_ddot;
         let wn2 = st.omega_n * st.omega_n;
@@ -417,7 +441,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
                 let shift_acc = j * (self.minv_b * (u_clip - u_star));
                 let eta_d_adj = eta_d + shift_acc / wn2;
                 alpha_dot += shift_acc;
-                let law = self.law(&(fz + eta_r_ddot + shift_acc), &terms);
+                let law = self.law(&(fz + eta_r_ddot + shift_acc), &terms, &bounds);
                 (law, eta_d_adj)
             } else {
                 (law_star, *eta_d)

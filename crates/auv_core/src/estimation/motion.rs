@@ -292,12 +292,27 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         ubar: &SVector<f64, M>,
         dt: f64,
     ) {
-        let nu_r = |x: &S, vc: &Vector3<f64>| *x.nu() - self.nominal.current_body(x.eta(), vc);
+        // n̂ at the interval's end, and (unless a fault is suspected, below) at the current
+        // moved by DV along each axis for the Jacobian: one set of trigonometric functions
+        const DV: f64 = 1e-4;
+        let nom = &self.nominal;
+        let (n1, n_dv) = if self.suspect {
+            (
+                nom.forces_in_currents(x1.eta(), x1.nu(), &[self.vc])[0],
+                None,
+            )
+        } else {
+            let mut vs = [self.vc; 4];
+            for (j, v) in vs[1..].iter_mut().enumerate() {
+                v[j] += DV;
+            }
+            let [n1, a, b, c] = nom.forces_in_currents(x1.eta(), x1.nu(), &vs);
+            (n1, Some([a, b, c]))
+        };
         let n0 = match self.n_prev {
             Some(n) => n,
-            None => self.nominal.forces(x0.eta(), x0.nu(), &nu_r(x0, &self.vc)),
+            None => nom.forces_in_currents(x0.eta(), x0.nu(), &[self.vc])[0],
         };
-        let n1 = self.nominal.forces(x1.eta(), x1.nu(), &nu_r(x1, &self.vc));
         self.n_prev = Some(n1);
         let tau_hat = self.nominal.mass() * ((x1.nu() - x0.nu()) / dt) + (n0 + n1) * 0.5;
         if !tau_hat.iter().all(|x| x.is_finite()) {
@@ -316,16 +331,12 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         }
         // (the scale and the current are not adapted while a fault is suspected, so that they
         // do not absorb its signature before it is isolated)
-        if !self.suspect {
+        if let Some(n_dv) = n_dv {
             // residual r(θ) = W (τ̂(v̂_c) − d − f g), θ = (f, v̂_c); Jacobian [−W g, W ∂τ̂/∂v̂_c]
             // (∂τ̂/∂v̂_c: the trapezoid's ½ (∂n̂₀ + ∂n̂₁), taken as ∂n̂₁ at the interval's end)
             let mut jac = SMatrix::<f64, N, 4>::zeros();
             jac.set_column(0, &(-g.component_mul(&self.w)));
-            const DV: f64 = 1e-4;
-            for j in 0..3 {
-                let mut v = self.vc;
-                v[j] += DV;
-                let nj = self.nominal.forces(x1.eta(), x1.nu(), &nu_r(x1, &v));
+            for (j, nj) in n_dv.iter().enumerate() {
                 jac.set_column(1 + j, &((nj - n1) / DV).component_mul(&self.w));
             }
             let r = (tau_hat - self.d - g * self.f).component_mul(&self.w);

@@ -45,10 +45,10 @@
 use super::kalman::{chi2_quantile, Innovation, Kf, Kf1, Kf2};
 use super::{NavEstimate, NavigationConfig, Prediction};
 use crate::guidance::ssa;
-use crate::kinematics::Rzyx;
+use crate::kinematics::{Rzyx, Trig};
 use crate::sensing::{Measurements, SensorId, SensorKitConfig, N_SENSORS};
 use crate::vehicle::Vehicle;
-use nalgebra::{Matrix2, Matrix4, SVector, Vector2, Vector3, Vector4};
+use nalgebra::{Matrix2, Matrix3, Matrix4, SVector, Vector2, Vector3, Vector4};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -226,6 +226,10 @@ pub struct NavFilter<const N: usize, V: Vehicle<N>> {
     /// Whether each sensor has white noise (a frozen output is then visible).
     noisy: [bool; N_SENSORS],
     started: bool,
+    /// The trigonometric functions of the last attitude estimate they were needed for (its
+    /// bits, and them): the prediction, the DVL's rotation and the output read the same Θ̂
+    /// from one interval's output to the next one's DVL update.
+    trig: ([u64; 3], Trig),
 }
 
 #[inline]
@@ -340,6 +344,7 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             health,
             noisy,
             started: false,
+            trig: ([f64::NAN.to_bits(); 3], Trig::of_angles(0.0, 0.0, 0.0)),
         }
     }
 
@@ -391,11 +396,22 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         Vector3::new(self.att[0].x[0], self.att[1].x[0], self.att[2].x[0])
     }
 
+    /// sin/cos of Θ̂ (computed again only when Θ̂ changed since the last call).
+    #[inline]
+    fn trig_of(&mut self, th: &Vector3<f64>) -> Trig {
+        let bits = [th[0].to_bits(), th[1].to_bits(), th[2].to_bits()];
+        if bits != self.trig.0 {
+            self.trig = (bits, Trig::of_angles(th[0], th[1], th[2]));
+        }
+        self.trig.1
+    }
+
     /// Propagate one control interval with the wrench `tau` believed delivered.
     fn predict(&mut self, tau: &SVector<f64, N>) {
         let dt = self.dt;
         let th = self.theta();
-        let r = Rzyx(th[0], th[1], th[2]);
+        let tr = self.trig_of(&th);
+        let r = tr.rzyx();
         let v_ned = Vector3::new(self.pos[0].x[1], self.pos[1].x[1], self.pos[2].x[1]);
         let v_b = r.transpose() * v_ned;
         let w = Vector3::new(self.rate[0].x, self.rate[1].x, self.rate[2].x);
@@ -444,8 +460,8 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             self.rate[i].predict(nu_dot[3 + i] * dt, self.rate_q);
         }
         // Θ̇ = T(Θ) ω (Fossen Eq. 2.41); the bias enters the angle through T's diagonal
-        let (sp, cp) = th[0].sin_cos();
-        let (st, ct) = th[1].sin_cos();
+        let (sp, cp) = (tr.sphi, tr.cphi);
+        let (st, ct) = (tr.sth, tr.cth);
         let ct = if ct.abs() < 1e-3 {
             1e-3f64.copysign(ct)
         } else {
@@ -666,7 +682,7 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         }
         if let Some(d) = m.dvl {
             let th = self.theta();
-            let r = Rzyx(th[0], th[1], th[2]);
+            let r = self.trig_of(&th).rzyx();
             let v_ned = r * d.value;
             // an attitude error δθ rotates the measured velocity by δv = −[v]× δθ: per NED
             // axis, Σ_k S_ik² P_θk with S = [v_ned]× (the AHRS's per-run bias is the b state)
@@ -712,12 +728,13 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         };
         self.hist_next = (self.hist_next + 1) % cap;
         self.hist_len = (self.hist_len + 1).min(cap);
-        self.write(t, out);
+        let th = self.theta();
+        let r = self.trig_of(&th).rzyx();
+        self.write(t, &th, &r, out);
     }
 
-    fn write(&self, t: f64, out: &mut NavEstimate<N>) {
-        let th = self.theta();
-        let r = Rzyx(th[0], th[1], th[2]);
+    /// Write the estimate (Θ̂ and R(Θ̂) given).
+    fn write(&self, t: f64, th: &Vector3<f64>, r: &Matrix3<f64>, out: &mut NavEstimate<N>) {
         let v_ned = Vector3::new(self.pos[0].x[1], self.pos[1].x[1], self.pos[2].x[1]);
         let v_b = r.transpose() * v_ned;
         let var_ned = Vector3::new(
