@@ -105,6 +105,10 @@ def stage_of(key: str) -> str:
     mod = _module_file(fn)
     if mod:
         return mod
+    if "nalgebra::" in fn:
+        return "nalgebra, not inlined (products, LU)"
+    if re.search(r"mem(cpy|move|set)", file + fn):
+        return "libc memcpy, memset"
     if "auv_py" in file or "pyo3" in file:
         return "binding (auv_py, pyo3)"
     return "other (interpreter, libc)"

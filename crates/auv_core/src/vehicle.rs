@@ -592,6 +592,54 @@ impl Vehicle<1> for Yaw1 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// mul6 is nalgebra's M x to the bit; the controller's and the motion estimator's shared
+    /// trigonometry gives the bits of the separate calls.
+    #[test]
+    fn shared_forms_give_the_same_bits() {
+        let v = Fossen6::new(Fossen6Params {
+            r_g: [0.03, -0.02, 0.06],
+            r_b: [-0.01, 0.015, -0.02],
+            ..Fossen6Params::odin()
+        })
+        .unwrap();
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let bits = |x: &Vector6<f64>| x.map(f64::to_bits);
+        for _ in 0..200 {
+            let m = Matrix6::from_fn(|_, _| rnd(-3.0, 3.0));
+            let x = Vector6::from_fn(|_, _| rnd(-2.0, 2.0));
+            assert_eq!(bits(&mul6(&m, &x)), bits(&(m * x)));
+            let eta = Vector6::from_fn(|i, _| {
+                if i < 3 {
+                    rnd(-5.0, 5.0)
+                } else {
+                    rnd(-1.2, 1.2)
+                }
+            });
+            let nu = Vector6::from_fn(|_, _| rnd(-1.0, 1.0));
+            let (j, ji, jdn, n) = v.J_all_forces(&eta, &nu).unwrap();
+            let (j2, ji2, jdn2) = v.J_all(&eta, &nu).unwrap();
+            assert_eq!(j.map(f64::to_bits), j2.map(f64::to_bits));
+            assert_eq!(ji.map(f64::to_bits), ji2.map(f64::to_bits));
+            assert_eq!(bits(&jdn), bits(&jdn2));
+            assert_eq!(bits(&n), bits(&v.forces(&eta, &nu, &nu)));
+            let vcs = [
+                Vector3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)),
+                Vector3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)),
+            ];
+            let got = v.forces_in_currents(&eta, &nu, &vcs);
+            for (g, vc) in got.iter().zip(&vcs) {
+                let nu_r = nu - v.current_body(&eta, vc);
+                assert_eq!(bits(g), bits(&v.forces(&eta, &nu, &nu_r)));
+            }
+        }
+    }
     use approx::assert_relative_eq;
     use proptest::prelude::*;
 

@@ -266,7 +266,7 @@ mod tests {
                     _ => 0.0,
                 };
             }
-            let u = equality_optimum(&s.h, &c, &ws, &fixed).unwrap();
+            let u = equality_optimum(&s.h, &c, &ws, &fixed, &mut None).unwrap();
             if (0..M).all(|i| u[i] >= lo[i] - 1e-9 && u[i] <= hi[i] + 1e-9) {
                 let j = cost(s, b, v, &u);
                 if j < best.0 {
@@ -275,6 +275,37 @@ mod tests {
             }
         }
         best.1
+    }
+
+    /// The factor kept from the previous step gives the same bits as factorising afresh, over
+    /// sequences of steps whose working sets change and repeat.
+    #[test]
+    fn cached_factor_gives_the_same_bits_as_a_fresh_one() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut reused = 0;
+        for _ in 0..50 {
+            let b = SMatrix::<f64, 3, 6>::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let wv = SVector::<f64, 3>::from_fn(|_, _| rng.random_range(0.5..2.0));
+            let mut cached = Wls::new(wv, SVector::repeat(0.01), 1e-4, 100);
+            cached.set_b(&b, &SVector::repeat(1.0));
+            let mut fresh = cached.clone();
+            let (lo, hi) = (SVector::repeat(-100.0), SVector::repeat(100.0));
+            for _ in 0..20 {
+                let v = SVector::<f64, 3>::from_fn(|_, _| rng.random_range(-300.0..300.0));
+                reused += usize::from(
+                    cached
+                        .factor
+                        .as_ref()
+                        .is_some_and(|(m, _)| *m == mask(&cached.ws)),
+                );
+                let (uc, ic) = cached.solve(&v, &lo, &hi);
+                fresh.factor = None;
+                let (uf, ifr) = fresh.solve(&v, &lo, &hi);
+                assert_eq!(uc.map(f64::to_bits), uf.map(f64::to_bits));
+                assert_eq!((ic, cached.ws), (ifr, fresh.ws));
+            }
+        }
+        assert!(reused > 100, "the factor was reused {reused} times");
     }
 
     #[test]

@@ -18,9 +18,10 @@
 //!   [v]×. Fused with the DVL (v + b), the depth, USBL and GNSS fixes (p).
 //!
 //! The cross-covariances between channels are neglected; the attitude estimate's own error is
-//! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). Sensing and this filter cost 7.9 k instructions
-//! per control step (callgrind, `ellipse-case2` with `robust()`: 31.3 k → 39.2 k with the ODIN
-//! kit); a full 16-state EKF's F P Fᵀ alone is 2 · 16³ ≈ 8 k multiply-adds. The tests check the
+//! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). Sensing and this filter cost 7.5 k instructions
+//! per control step (callgrind, `ellipse-case2` with `robust()`: 29.9 k → 37.4 k with the ODIN
+//! kit; docs/performance.md); a full 16-state EKF's F P Fᵀ alone is 2 · 16³ ≈ 8 k
+//! multiply-adds. The tests check the
 //! consistency the decoupling keeps (NEES and NIS inside their χ² bounds over a Monte Carlo,
 //! `navigation::tests`).
 //!
