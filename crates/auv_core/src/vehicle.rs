@@ -46,6 +46,19 @@ pub trait Vehicle<const N: usize>: Clone + Send + Sync {
         let nu_r = nu - nu_c;
         self.mass_inv() * (tau - self.forces(eta, nu, &nu_r))
     }
+    /// [`Vehicle::nu_dot`] with the sin/cos of η's Euler angles given (`tr`, of η[3..6] for a
+    /// 6-DOF vehicle; vehicles without them ignore it): the navigation filter's prediction,
+    /// which has them from its rotation.
+    fn nu_dot_trig(
+        &self,
+        eta: &SVector<f64, N>,
+        nu: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+        nu_c: &SVector<f64, N>,
+        _tr: &kinematics::Trig,
+    ) -> SVector<f64, N> {
+        self.nu_dot(eta, nu, tau, nu_c)
+    }
     /// (J, J⁻¹, J̇ν) at once; vehicles may share work between them.
     #[allow(non_snake_case)]
     fn J_all(
@@ -411,6 +424,17 @@ impl Vehicle<6> for Fossen6 {
         // (state_derivative and J_all_forces share the trigonometric functions)
         self.forces_trig(&kinematics::Trig::of(eta), nu, nu_r)
     }
+    fn nu_dot_trig(
+        &self,
+        _eta: &Vector6<f64>,
+        nu: &Vector6<f64>,
+        tau: &Vector6<f64>,
+        nu_c: &Vector6<f64>,
+        tr: &kinematics::Trig,
+    ) -> Vector6<f64> {
+        let nu_r = nu - nu_c;
+        self.m_inv * (tau - self.forces_trig(tr, nu, &nu_r))
+    }
     fn forces_in_currents<const K: usize>(
         &self,
         eta: &Vector6<f64>,
@@ -633,6 +657,13 @@ mod tests {
                 Vector3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)),
                 Vector3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)),
             ];
+            let tau = Vector6::from_fn(|_, _| rnd(-50.0, 50.0));
+            let nu_c = v.current_body(&eta, &vcs[0]);
+            let tr = kinematics::Trig::of(&eta);
+            assert_eq!(
+                bits(&v.nu_dot_trig(&eta, &nu, &tau, &nu_c, &tr)),
+                bits(&v.nu_dot(&eta, &nu, &tau, &nu_c))
+            );
             let got = v.forces_in_currents(&eta, &nu, &vcs);
             for (g, vc) in got.iter().zip(&vcs) {
                 let nu_r = nu - v.current_body(&eta, vc);

@@ -18,8 +18,8 @@
 //!   [v]×. Fused with the DVL (v + b), the depth, USBL and GNSS fixes (p).
 //!
 //! The cross-covariances between channels are neglected; the attitude estimate's own error is
-//! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). Sensing and this filter cost 7.5 k instructions
-//! per control step (callgrind, `ellipse-case2` with `robust()`: 29.9 k → 37.4 k with the ODIN
+//! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). Sensing and this filter cost 7.2 k instructions
+//! per control step (callgrind, `ellipse-case2` with `robust()`: 29.9 k → 37.1 k with the ODIN
 //! kit; docs/performance.md); a full 16-state EKF's F P Fᵀ alone is 2 · 16³ ≈ 8 k
 //! multiply-adds. The tests check the
 //! consistency the decoupling keeps (NEES and NIS inside their χ² bounds over a Monte Carlo,
@@ -426,7 +426,10 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
                     nu[i] = v_b[i];
                     nu[3 + i] = w[i];
                 }
-                let a = self.nominal.nu_dot(&eta, &nu, tau, &SVector::zeros());
+                // (Θ̂'s sin/cos from the rotation above)
+                let a = self
+                    .nominal
+                    .nu_dot_trig(&eta, &nu, tau, &SVector::zeros(), &tr);
                 if a.iter().all(|x| x.is_finite()) {
                     a
                 } else {
