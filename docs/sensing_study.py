@@ -6,6 +6,7 @@
     python docs/sensing_study.py sensor-faults [N]  # each fault kind on each sensor (20)
     python docs/sensing_study.py prediction [N]     # model vs kinematic prediction (100)
     python docs/sensing_study.py fault-sweep [N]    # single-fault sweep, N runs a cell (5)
+    python docs/sensing_study.py vehicles [N]       # BlueROV2 Heavy, RexROV with own kits (50)
 
 Every study: ellipse-case1 with robust() (constrained allocation, thruster feedback, robust
 guidance), model factor U(0.5, 1.0), the paper's current, fresh seeds (study seed 2026).
@@ -119,6 +120,17 @@ def main(argv: list) -> None:
                     prof = auvftc.Bias(onset=30.0, value=bias[s], channel=ch)
                     fname = f"bias {bias[s]:g} on channel {ch}"
                 row(f"{s}: {fname}", base(kit).with_sensor_fault(s, prof), n)
+    elif study == "vehicles":
+        # each preset vehicle's own scaled ellipse with its own kit (robust(), 30 % model error)
+        from auvftc import vehicles
+
+        n = int(argv[2]) if len(argv) > 2 else 50
+        for v in ("bluerov2_heavy", "rexrov"):
+            sc = vehicles.ellipse_scenario(v)
+            kit = auvftc.Sensors.preset(v)
+            row(f"{v}, perfect sensing", sc, n)
+            row(f"{v}, its own kit", sc.with_sensors(kit), n)
+            row(f"{v}, its own kit noiseless", sc.with_sensors(kit.scaled(0.0)), n)
     elif study == "fault-sweep":
         fault_sweep(int(argv[2]) if len(argv) > 2 else 5)
     elif study == "prediction":
