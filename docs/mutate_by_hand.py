@@ -1,4 +1,4 @@
-"""The hand-made mutations of docs/mutation.md (issue 27): each constant of allocation/,
+"""The hand-made mutations of docs/mutation.md: each constant of allocation/,
 estimation/, guidance/ and the fault profiles moved by +10 % and -10 %, and the six mutations of
 the issue, applied one at a time to a copy of the repository and judged by the library's unit
 tests (`cargo test -p auv_core --lib`).

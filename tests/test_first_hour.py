@@ -1,4 +1,4 @@
-"""The first hour, second pass (issue 26): what a new user still tripped on, each fix checked
+"""The first hour, second pass: what a new user still tripped on, each fix checked
 from the user's side (the public API, or the installed command in a subprocess)."""
 
 from __future__ import annotations

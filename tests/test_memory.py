@@ -37,7 +37,7 @@ def bytes_in(msg: str) -> int:
 
 
 def test_a_log_too_large_is_a_memory_error_naming_the_bytes_not_an_abort():
-    # the case: 1e6 s at dt = 0.01 s, 10^8 rows (the eta column alone is 4.8 GB)
+    # the motivating case: 1e6 s at dt = 0.01 s, 10^8 rows (the eta column alone is 4.8 GB)
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t0 = time.perf_counter()
     with pytest.raises(MemoryError) as e:

@@ -90,8 +90,8 @@ def test_step_n_and_checkpoints():
 
 
 def test_thruster_rate_state_is_kept_between_calls():
-    """The issue's complaint: one interval per call of simulate_open_loop restarted the rate
-    limit. The plant ramps by rate*T per step and then holds the commanded thrust."""
+    """The complaint that motivated it: one interval per call of simulate_open_loop restarted
+    the rate limit. The plant ramps by rate*T per step and then holds the commanded thrust."""
     plant = auvftc.Plant(short())
     for _ in range(300):
         s = plant.step(np.full(8, 150.0))
