@@ -117,6 +117,15 @@ pub const FAST_MEMORY: f64 = 10.0;
 pub const FIT_MEMORY: f64 = 1000.0;
 /// Largest current the estimator believes, per earth axis (m/s).
 pub const MAX_CURRENT: f64 = 3.0;
+/// Time (s) after an isolation before a latched partial thruster's effectiveness is refitted
+/// from its own delivered thrust (the window then holds the samples after the isolation).
+pub const REFIT_DELAY: f64 = 1.0;
+/// A latched partial thruster is refitted only while its expected thrust's RMS over the
+/// window is at least this fraction of its limit (below, its data say little of it).
+pub const IDLE_REFIT: f64 = 0.05;
+/// Ridge of the refit towards the current belief, per sample of the window (fractions of the
+/// limit squared).
+pub const REFIT_RIDGE: f64 = 1e-3;
 /// Relative ridge of the constant v of each hypothesis (a share of its own ψψ): an absolute
 /// ridge comparable to ψψ (about 1e-4 over a 1 s window) shrank a stuck thruster's v to a
 /// fraction of its thrust and let k take its place.
@@ -185,6 +194,9 @@ pub struct MotionEstimator<const N: usize, const M: usize, V: Vehicle<N>> {
     isolated_at: f64,
     /// What each lost thruster still delivers (N), tracked after isolation.
     track: SVector<f64, M>,
+    /// Forgetting sums `[Σx², Σxy]` of a latched partial thruster's refit (x = ūᵢ, y its
+    /// delivered thrust from the residual, both over its limit).
+    refit: [[f64; 2]; M],
     /// Running mean of |r|² over fault-free intervals, and its forgetting factor.
     rr_mean: f64,
     lambda_rr: f64,
@@ -267,6 +279,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             warmup: WARMUP,
             n_prev: None,
             track: SVector::zeros(),
+            refit: [[0.0; 2]; M],
             rr_mean: 0.0,
             lambda_rr: (-dt / FAST_MEMORY).exp(),
             fast_on: usize::MAX,
@@ -387,6 +400,33 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             // fraction k of what it is believed to deliver", so a loss first seen as partial,
             // e.g. a total failure isolated while the thruster carried little, can deepen)
             let phi = psi * (ubar[i] * self.estimate.effectiveness[i]);
+            if self.latched[i] {
+                // and its effectiveness is refitted: the thrust it delivers in this interval,
+                // êᵢūᵢ + rᵀψᵢ/ψᵢᵀψᵢ, on its expected thrust ūᵢ (forgetting over `window`,
+                // normalised by its limit, a ridge towards the current belief), so that a
+                // loss that drifts (Eq. 26, 27) is followed both ways instead of being held at
+                // the depth it had when it was isolated
+                let pp = psi.dot(&psi).max(1e-12);
+                let x = ubar[i] / self.u_ref[i];
+                let y = self.estimate.effectiveness[i] * x + r.dot(&psi) / pp / self.u_ref[i];
+                let ts = &mut self.refit[i];
+                ts[0] = l * ts[0] + x * x;
+                ts[1] = l * ts[1] + x * y;
+                let n_eff = 1.0 / (1.0 - l).max(1e-12);
+                if t1 >= self.isolated_at + REFIT_DELAY
+                    && ts[0] >= (IDLE_REFIT * IDLE_REFIT) * n_eff
+                {
+                    let e0 = self.estimate.effectiveness[i];
+                    let rho = REFIT_RIDGE * n_eff;
+                    let a = ((ts[1] + rho * e0) / (ts[0] + rho)).clamp(0.0, 1.0);
+                    if a < super::LOST {
+                        self.track[i] = 0.0;
+                        self.estimate.effectiveness[i] = 0.0;
+                    } else {
+                        self.estimate.effectiveness[i] = a;
+                    }
+                }
+            }
             let h = &mut self.hyp[i];
             for (k, v) in [
                 phi.dot(&phi),
@@ -416,7 +456,18 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             // its ridge then shrinks k below the isolation threshold.
             let vs = (h[4] + h[1]) / a22;
             let stuck_explained = -2.0 * h[3] - h[0] + vs * (h[4] + h[1]);
-            if stuck_explained > 0.0 && stuck_explained >= STUCK_PREFERENCE * explained {
+            // the nested "partial loss" hypothesis (a loss k ∈ [0, 1], no constant): r ≈ −k φ.
+            // At a steady command the stuck fit's thrust vs is then (1 − k) × the believed
+            // thrust, and the data cannot tell the two apart; a thrust that still follows its
+            // command's sign, and is smaller, is the simpler reading. Without it a partial,
+            // slowly varying loss (Eq. 26's 0.29 on a loaded thruster) was read as stuck,
+            // k = 1, and its thruster left the allocation for good.
+            let kl = -h[3] / (h[0] + RIDGE);
+            let loss_explained = kl * -h[3];
+            if (0.0..=1.0).contains(&kl) && loss_explained >= STUCK_PREFERENCE * explained {
+                explained = loss_explained;
+                fit = (kl, 0.0);
+            } else if stuck_explained > 0.0 && stuck_explained >= STUCK_PREFERENCE * explained {
                 explained = stuck_explained;
                 fit = (1.0, vs);
             }
@@ -477,6 +528,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             let lost = k > 0.8 || remaining < super::LOST;
             self.latched[j] = true;
             self.track[j] = 0.0;
+            self.refit[j] = [0.0; 2];
             self.estimate.effectiveness[j] = if lost { 0.0 } else { remaining };
             self.estimate.stuck[j] = false;
             self.estimate.stuck_thrust[j] = 0.0;
@@ -769,6 +821,68 @@ mod tests {
         );
         for j in (0..8).filter(|&j| j != 2) {
             assert!(end.k_hat()[j] < 1e-12, "thruster {j}: {end:?}");
+        }
+    }
+
+    /// A partial loss on a loaded thruster at a nearly steady command (thruster 2 at about
+    /// −40 N ± 5 N) drifting up to 0.29 (Eq. 26's depth): at a steady command the "stuck"
+    /// fit (k = 1, a constant thrust of about −28 N) explains it as well as the loss does,
+    /// and it used to be taken, so the thruster was declared lost (k̂ = 1) and left the
+    /// allocation. The thrust still follows its command's sign and is smaller, so the loss
+    /// is the reading: k̂ stays below 0.5 (a loss this small is left to the law, or tracked
+    /// if isolated), thruster 2 is never stuck, and no other thruster is blamed.
+    #[test]
+    fn a_steady_partial_loss_is_not_read_as_stuck() {
+        let amp = [10.0, 8.0, 5.0, 12.0, 6.0, 7.0, 5.0, 9.0];
+        let mean = [20.0, 20.0, -40.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let log = run(40.0, amp, mean, 1.0, |t, u| {
+            let mut d = *u;
+            d[2] *= 1.0 - 0.29 * ((t - 5.0) / 10.0).clamp(0.0, 1.0);
+            d
+        });
+        for (t, e) in &log {
+            assert!(!e.stuck[2] && e.k_hat()[2] < 0.5, "t {t}: {e:?}");
+            for j in (0..8).filter(|&j| j != 2) {
+                assert!(e.k_hat()[j] < 1e-12, "t {t}, thruster {j}: {e:?}");
+            }
+        }
+    }
+
+    /// A loss that keeps growing after its isolation (thruster 5, Eq. 27's form: 0.6 (1 −
+    /// e^{−(t−5)/8})) is followed: the isolated thruster's effectiveness is refitted from the
+    /// thrust it delivers, so 10 s after the onset and at the end k̂ is within 0.1 of the true
+    /// loss, neither held at its depth at isolation nor read as a total loss, and no other
+    /// thruster is blamed. Before the refit it was held at the depth of its isolation, and
+    /// deepened only in steps of half the remaining effectiveness.
+    #[test]
+    fn a_growing_partial_loss_is_tracked_not_latched() {
+        let amp = [40.0, 35.0, 30.0, 45.0, 20.0, 40.0, 15.0, 30.0];
+        let k_true = |t: f64| {
+            if t < 5.0 {
+                0.0
+            } else {
+                0.6 * (1.0 - (-(t - 5.0) / 8.0).exp())
+            }
+        };
+        let log = run(40.0, amp, [0.0; 8], 3.0, |t, u| {
+            let mut d = *u;
+            d[5] *= 1.0 - k_true(t);
+            d
+        });
+        let at = |t0: f64| log.iter().find(|(t, _)| *t >= t0).unwrap().1;
+        for t0 in [25.0, 39.9] {
+            let e = at(t0);
+            let err = (e.k_hat()[5] - k_true(t0)).abs();
+            assert!(
+                err < 0.1 && !e.stuck[5],
+                "t {t0}: k̂ {e:?} vs {}",
+                k_true(t0)
+            );
+        }
+        for (t, e) in &log {
+            for j in (0..8).filter(|&j| j != 5) {
+                assert!(e.k_hat()[j] < 1e-12, "t {t}, thruster {j}: {e:?}");
+            }
         }
     }
 
