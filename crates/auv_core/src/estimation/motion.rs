@@ -27,7 +27,12 @@
 //! (`window`) with small ridges (absolute on k, relative on v), and against its nested "stuck"
 //! form (k = 1, a constant v), taken when it explains nearly as much ([`STUCK_PREFERENCE`]):
 //! with a slowly varying command the general fit cannot tell a stuck thruster from a partial
-//! loss plus an offset. The hypotheses differ by the direction bᵢ of each thruster's column,
+//! loss plus an offset. A third nested form, the pure loss (k ∈ [0, 1], v = 0), is preferred
+//! to both when it explains as much: at a steady command "stuck at (1 − k) ū" explains a
+//! partial loss exactly as well, and taking it declared a partially failed thruster lost. A
+//! latched partial thruster's effectiveness is refitted from the thrust it delivers
+//! ([`REFIT_DELAY`], [`IDLE_REFIT`], [`REFIT_RIDGE`]), so a drifting loss is followed both
+//! ways. The hypotheses differ by the direction bᵢ of each thruster's column,
 //! so a fault is isolated from the direction of the residual even when the thrusters'
 //! commands move together (a joint fit of every effectiveness needs them to vary
 //! independently, which a law-driven allocation does not do: that earlier design flagged
