@@ -59,12 +59,20 @@ def draws(n: int, seed: int):
     return out
 
 
-def longest_run(mask: np.ndarray) -> int:
-    best = run = 0
-    for v in mask:
-        run = run + 1 if v else 0
-        best = max(best, run)
-    return best
+def _sibling(name: str):
+    """A study script of this folder as a module (docs/ is not a package)."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name(f"{name}.py"))
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+#: The false-alarm measure of docs/ftc.md's detection study: the longest run of True.
+longest_run = _sibling("ftc_studies").longest_run
 
 
 def one(job):
