@@ -173,6 +173,8 @@ def test_attitude_metrics(run):
     # one thruster of eight lost: ODIN keeps every DOF actuated
     assert s["min_rank"] == 6 and math.isnan(s["rank_loss_time"]), name
     assert s["given_up_time"].shape == (6,) and np.isnan(s["given_up_time"]).all(), name
+    # a fully actuated vehicle has no passive DOF, so no range to leave
+    assert np.isnan(s["passive_exceeded_time"]).all(), name
 
 
 def _rolled(stop: bool) -> auvftc.Result:
@@ -217,6 +219,6 @@ def test_every_summary_metric_is_checked(run):
         "constraint_active_steps", "u_limit_violations", "degraded_steps", "max_unattainable",
         "nav_error_rms", "max_abs_nav_error", "nu_nav_error_rms", "saturated_steps",
         "max_abs_roll", "max_abs_pitch", "capsize_time", "min_rank", "rank_loss_time",
-        "given_up_time",
+        "given_up_time", "passive_exceeded_time",
     }
     assert set(r.summary) == checked

@@ -149,3 +149,46 @@ def test_a_four_thruster_rov_holds_a_setpoint_on_its_four_dofs() -> None:
         assert r.summary["e_in_region_after"], np.abs(r.e[r.t >= 60.0]).max(axis=0)
         assert r.summary["min_rank"] == 4
     assert sc.n_thrusters == 4
+
+
+def test_a_passive_dof_out_of_its_range_fails_the_run() -> None:
+    """``thrusters.passive_range``: from t_transient on, a passive DOF whose |e| exceeds its
+    range (m; deg for angles) fails the run at the first such step, which the summary's
+    ``passive_exceeded_time`` gives per DOF; 5 % above the largest |e| the run succeeds."""
+    rov = _four_thruster_rov()
+    sc = vehicles.ellipse_scenario(rov).replace(
+        trajectory=auvftc.Constant(value=(0.3, 0.0, 0.2, 0.0, 0.0, 0.3)), eta0=[0.0] * 6,
+        t_final=120.0, t_transient=60.0)
+    free = simulate(sc)
+    after = free.t >= 60.0 - 1e-9
+    sway = float(np.abs(free.e[after, 1]).max())
+    pitch = math.degrees(float(np.abs(free.e[after, 4]).max()))
+    assert free.summary["e_recovered"] and sway > 1e-3 and pitch > 1e-2
+    for name, i, worst in (("sway", 1, sway), ("pitch", 4, pitch)):
+        ok = simulate(sc.replace(thrusters=sc.thrusters.replace(
+            passive_range={name: 1.05 * worst})))
+        assert ok.summary["e_recovered"] and np.isnan(ok.summary["passive_exceeded_time"]).all()
+        bad = simulate(sc.replace(thrusters=sc.thrusters.replace(
+            passive_range={name: 0.95 * worst})))
+        s = bad.summary
+        assert bad.status == "finished"
+        assert not s["e_recovered"] and not s["z1_recovered"] and not s["e_in_region_after"]
+        e = np.abs(bad.e[:, i]) if i < 3 else np.degrees(np.abs(bad.e[:, i]))
+        first = float(bad.t[np.flatnonzero(after & (e > 0.95 * worst))[0]])
+        assert s["passive_exceeded_time"][i] == first, name
+        assert np.isnan(np.delete(s["passive_exceeded_time"], i)).all()
+    # a controlled DOF has the region, not a range; a range must be > 0
+    for bad_range, field in (({"surge": 1.0}, "thrusters.passive_range"),
+                             ({"sway": 0.0}, "thrusters.passive_range.sway")):
+        with pytest.raises(auvftc.ParameterError, match=field):
+            simulate(sc.replace(thrusters=sc.thrusters.replace(passive_range=bad_range),
+                                t_final=1.0))
+    # the vehicle file's form, checked where it is read
+    d = loads(TOML.read_text())
+    d["passive_range"] = {"pitch": 20.0}
+    assert vehicles.vehicle_from_dict(d, "x").thruster_set().to_dict()["passive_range"] == {
+        "pitch": 20.0}
+    for bad in ({"surge": 1.0}, {"pitch": -1.0}, {"pitch": True}, [1.0]):
+        d["passive_range"] = bad
+        with pytest.raises(auvftc.ScenarioError, match="passive_range"):
+            vehicles.vehicle_from_dict(d, "x")

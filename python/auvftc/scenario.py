@@ -248,10 +248,25 @@ class Thrusters(_Data):
     #: for those B spans; empty (default): all, and B must have full row rank. The others are
     #: passive (left to the restoring moments, judged by the attitude limits, not the region).
     controlled_dofs: Tuple[str, ...] = ()
+    #: The range of a passive DOF, by name: the largest |e| = |eta - eta_d| it may take from
+    #: t_transient on (m for surge, sway, heave; degrees for roll, pitch, yaw) before the run
+    #: fails (``summary["passive_exceeded_time"]``). A mapping, stored as sorted (name, range)
+    #: pairs; empty (default): no range (roll and pitch keep the attitude limits).
+    passive_range: Tuple[Tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         super().__post_init__()
         object.__setattr__(self, "controlled_dofs", tuple(self.controlled_dofs))
+        pr = self.passive_range
+        if isinstance(pr, dict):
+            pr = pr.items()
+        try:
+            pairs = tuple(sorted((str(k), float(v)) for k, v in pr))
+        except (TypeError, ValueError):
+            raise _core.ScenarioError(
+                f"invalid parameter `thrusters.passive_range` = {self.passive_range!r}: "
+                "expected a mapping of DOF names to ranges (m, deg)") from None
+        object.__setattr__(self, "passive_range", pairs)
         d = self.dynamics
         if d is None:
             d = ThrusterDynamics()
@@ -271,6 +286,10 @@ class Thrusters(_Data):
             d.pop("dynamics")
         if not self.controlled_dofs:
             d.pop("controlled_dofs")
+        if self.passive_range:
+            d["passive_range"] = dict(self.passive_range)
+        else:
+            d.pop("passive_range")
         return d
 
     @classmethod

@@ -24,6 +24,7 @@ use crate::sim::{self, ClosedLoop, DivergenceLimits, Log, Status, Summary};
 use crate::vehicle::{Fossen6, Fossen6Params, Vehicle, Yaw1, Yaw1Params};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// A vehicle model.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -65,6 +66,12 @@ pub struct ThrusterConfig {
     /// must have full row rank.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub controlled_dofs: Vec<String>,
+    /// The range of a passive DOF, by name: the largest |e| = |η − η_d| it may take from
+    /// t_transient on (m for surge, sway and heave; degrees for roll, pitch and yaw) before the
+    /// run fails (the summary's `passive_exceeded_time`). Absent DOFs: no range (roll and
+    /// pitch still have the attitude limits).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub passive_range: BTreeMap<String, f64>,
 }
 
 impl ThrusterConfig {
@@ -514,6 +521,41 @@ pub fn build_thrusters<const N: usize, const M: usize>(
     }
 }
 
+/// The range of each passive DOF from `thrusters.passive_range` (m; angles in rad), +∞ where
+/// none is given. A name must be a DOF the vehicle leaves passive (`controlled`: the DOFs
+/// the thrusters act on) and its range a number > 0.
+pub fn passive_range<const N: usize>(
+    given: &BTreeMap<String, f64>,
+    controlled: &[bool; N],
+) -> Result<SVector<f64, N>> {
+    use crate::actuation::thrusters::DOF_NAMES;
+    let mut range = SVector::<f64, N>::repeat(f64::INFINITY);
+    let dof = |i: usize| if N == 6 { DOF_NAMES[i] } else { "yaw" };
+    let passive: Vec<&str> = (0..N).filter(|i| !controlled[*i]).map(dof).collect();
+    for (name, v) in given {
+        let Some(i) = (0..N).find(|i| !controlled[*i] && dof(*i) == name) else {
+            return Err(AuvError::invalid(
+                "thrusters.passive_range",
+                name,
+                format!("a passive DOF of this vehicle, one of {passive:?} (the others are controlled and judged by the region)"),
+            ));
+        };
+        if v.is_nan() || *v <= 0.0 {
+            return Err(AuvError::invalid(
+                format!("thrusters.passive_range.{name}"),
+                v,
+                "a range > 0 (m for surge, sway, heave; degrees for angles)",
+            ));
+        }
+        range[i] = if crate::guidance::is_angle(N, i) {
+            v.to_radians()
+        } else {
+            *v
+        };
+    }
+    Ok(range)
+}
+
 /// The controlled-DOF selection of `thrusters.controlled_dofs` (None: every DOF).
 fn controlled_dofs<const N: usize, const M: usize>(
     names: &[String],
@@ -606,6 +648,7 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
     }
     check_finite("t_transient", c.t_transient)?;
     let thrusters = build_thrusters::<N, M>(&c.thrusters)?;
+    let passive_range = passive_range::<N>(&c.thrusters.passive_range, &thrusters.controlled)?;
     let faults = build_faults::<M>(&c.faults)?.within_limits(&thrusters.limits);
     c.trajectory.validate(N, c.t_final, c.dt)?;
     check_vec("eta0", &c.eta0, N)?;
@@ -740,6 +783,7 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
         t_transient: c.t_transient,
         limits: DivergenceLimits::default(),
         attitude,
+        passive_range,
     })
 }
 

@@ -25,6 +25,7 @@ fn odin_scenario(t_final: f64) -> ScenarioConfig {
             rate_max: vec![100.0; 8],
             dynamics: Default::default(),
             controlled_dofs: vec![],
+            passive_range: Default::default(),
         },
         faults: vec![],
         current: CurrentParams::default(),

@@ -76,6 +76,11 @@ def human_summary(r: Result) -> str:
                               if math.isfinite(float(x)))
             lines.append(f"  the working thrusters' rank fell to {m.get('min_rank')}: gave up "
                          f"{names}, kept the attitude")
+        out_of_range = m.get("passive_exceeded_time")
+        if out_of_range is not None and any(math.isfinite(float(x)) for x in out_of_range):
+            names = ", ".join(f"{d} at t = {float(x):.2f} s" for d, x in zip(dof, out_of_range)
+                              if math.isfinite(float(x)))
+            lines.append(f"  passive DOF out of its range (thrusters.passive_range): {names}")
     lines.append(f"  max |u_applied| {_fmt(m.get('max_abs_u_applied'), ' N')}, energy "
                  f"{_fmt(m.get('energy_abs32'), ' N^1.5 s')}")
     return "\n".join(lines) + "\n"

@@ -142,6 +142,9 @@ class VehicleModel:
     #: The DOFs the thrusters control (names, in DOF order); empty: all 6. An under-actuated
     #: vehicle (B of rank < 6) leaves the others passive.
     controlled_dofs: Tuple[str, ...] = ()
+    #: The range of each passive DOF that has one, as (name, range) pairs (m; deg for
+    #: angles): ``Thrusters.passive_range``.
+    passive_range: Tuple[Tuple[str, float], ...] = ()
 
     @property
     def b(self) -> np.ndarray:
@@ -161,7 +164,7 @@ class VehicleModel:
                          u_max=[t.u_max for t in self.thrusters],
                          rate_min=[t.rate_min for t in self.thrusters],
                          rate_max=[t.rate_max for t in self.thrusters], dynamics=self.dynamics,
-                         controlled_dofs=self.controlled_dofs)
+                         controlled_dofs=self.controlled_dofs, passive_range=self.passive_range)
 
     def thrust_capacity(self) -> np.ndarray:
         """Per DOF, the largest wrench component the thrusters can produce alone (N, N m):
@@ -294,7 +297,7 @@ def _matrix(x: Any, where: str, path: str) -> np.ndarray:
 def vehicle_from_dict(d: Dict[str, Any], path: str = "<table>") -> VehicleModel:
     """A ``VehicleModel`` from the table form of a vehicle file (see ``load_vehicle``)."""
     known = ("name", "source", "frame", "length", "rigid_body", "hydrodynamics", "thrusters",
-             "thruster_defaults", "vehicle_preset", "controlled_dofs")
+             "thruster_defaults", "vehicle_preset", "controlled_dofs", "passive_range")
     _unknown(d, known, "", path)
     frame = d.get("frame", "frd")
     if frame not in ("frd", "flu"):
@@ -341,6 +344,16 @@ def vehicle_from_dict(d: Dict[str, Any], path: str = "<table>") -> VehicleModel:
                              f"{list(spanned)}")
     if len(ctrl) < 6:
         model = dataclasses.replace(model, controlled_dofs=ctrl)
+    pr = d.get("passive_range", {})
+    passive = model.passive_dofs
+    if not isinstance(pr, dict) or any(k not in passive for k in pr) or \
+            any(isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0
+                for v in pr.values()):
+        raise _err(path, f"`passive_range` = {pr!r}: expected a table of ranges > 0 (m; deg "
+                         f"for angles) of the passive DOFs {list(passive)}")
+    if pr:
+        model = dataclasses.replace(model, passive_range=tuple(
+            sorted((k, float(v)) for k, v in pr.items())))
     return model
 
 

@@ -62,6 +62,8 @@ pub struct ClosedLoop<const N: usize, const M: usize, V: Vehicle<N>> {
     /// The attitude range past which the vehicle has capsized (a verdict, see
     /// [`AttitudeLimits`]).
     pub attitude: AttitudeLimits,
+    /// The largest |e| a passive DOF may take from t_transient on (m, rad; +∞: no range).
+    pub passive_range: SVector<f64, N>,
 }
 
 impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
@@ -134,7 +136,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             self.exact_sensing,
             self.attitude,
         )
-        .with_controlled(self.thrusters.controlled);
+        .with_controlled(self.thrusters.controlled)
+        .with_passive_range(self.passive_range);
         let mut x = self.x0;
         // applied thrust (true), and the thrust the allocator expects from healthy thrusters
         let mut u_prev = SVector::<f64, M>::zeros();

@@ -99,6 +99,10 @@ pub struct Summary {
     /// adaptation; [`crate::allocation::RANK_LOSS_PREFERENCE`] says which go first), NaN for a
     /// DOF never given up.
     pub given_up_time: Vec<f64>,
+    /// Per DOF, the first time (s) from t_transient on that a passive DOF's |e| exceeded its
+    /// range (`thrusters.passive_range`), NaN for a DOF that never did, has no range or is
+    /// controlled. Every success flag above requires NaN for every DOF.
+    pub passive_exceeded_time: Vec<f64>,
 }
 }
 
@@ -234,6 +238,9 @@ pub struct Recorder<const N: usize, const M: usize> {
     judged: SVector<f64, N>,
     controlled: [bool; N],
     given_up_time: SVector<f64, N>,
+    /// The range of each passive DOF (+∞: none), and when it was first exceeded.
+    passive_range: SVector<f64, N>,
+    passive_exceeded: SVector<f64, N>,
 }
 
 impl<const N: usize, const M: usize> Recorder<N, M> {
@@ -289,7 +296,16 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             judged: region,
             controlled: [true; N],
             given_up_time: SVector::repeat(f64::NAN),
+            passive_range: SVector::repeat(f64::INFINITY),
+            passive_exceeded: SVector::repeat(f64::NAN),
         }
+    }
+
+    /// The range of each passive DOF (m, rad; +∞ for none): from t_transient on, a passive
+    /// DOF's |e| beyond it fails the run (`passive_exceeded_time`).
+    pub fn with_passive_range(mut self, range: SVector<f64, N>) -> Self {
+        self.passive_range = range;
+        self
     }
 
     /// An under-actuated vehicle's controlled DOFs: rank losses count below their number
@@ -381,6 +397,11 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
         let rec = t >= self.recovery_from - 1e-9;
         if after {
             self.after_count += 1;
+            for i in 0..N {
+                if err[i].abs() > self.passive_range[i] && self.passive_exceeded[i].is_nan() {
+                    self.passive_exceeded[i] = t;
+                }
+            }
         }
         self.z1m.add(t, &z1, &self.judged, after, rec);
         self.em.add(t, &err, &self.judged, after, rec);
@@ -464,8 +485,10 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             _ => self.capsize_time,
         };
         let finished = status == Status::Finished;
-        // success needs the run finished and upright throughout
-        let ok = finished && capsize_time.is_nan();
+        // success needs the run finished, upright throughout, and every passive DOF in its
+        // range
+        let ok =
+            finished && capsize_time.is_nan() && self.passive_exceeded.iter().all(|t| t.is_nan());
         let t_end = n_steps as f64 * dt;
         let after_count = self.after_count;
         let frac = |c: usize| {
@@ -519,6 +542,7 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             min_rank: self.min_rank,
             rank_loss_time: self.rank_loss_time,
             given_up_time: self.given_up_time.iter().cloned().collect(),
+            passive_exceeded_time: self.passive_exceeded.iter().cloned().collect(),
             status,
         };
         (summary, self.log)
