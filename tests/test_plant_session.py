@@ -60,6 +60,35 @@ def test_plant_driven_by_the_builtin_law_reproduces_the_closed_loop():
     assert np.array_equal(np.array(etas), ref.eta)
 
 
+def test_a_plant_with_a_sensor_kit_gives_the_filter_estimate_of_the_closed_loop():
+    """With a sensor kit the session runs the kit and the navigation filter after every
+    interval, as the closed loop does: driven by the commands of a closed-loop run (the paper's
+    allocator, no fault estimate, so the filter's model input is B times the expected thrust in
+    both), its eta_hat and nu_hat are the run's to the bit, eta_meas is eta_hat, and neither is
+    the true state. A reset with another seed draws other biases and filter errors."""
+    sc = short("ellipse-case1", t_final=10.0).with_sensors("odin")
+    ref = auvftc.simulate(sc)
+    plant = auvftc.Plant(sc)
+    s = plant.state
+    eta_hat, nu_hat = [s.eta_hat.copy()], [s.nu_hat.copy()]
+    for u in ref.u[:-1]:
+        s = plant.step(u)
+        eta_hat.append(s.eta_hat.copy())
+        nu_hat.append(s.nu_hat.copy())
+        assert np.array_equal(s.eta_meas, s.eta_hat)
+    assert np.array_equal(np.array(eta_hat), ref.eta_hat)
+    assert np.array_equal(np.array(nu_hat), ref.nu_hat)
+    assert np.abs(np.array(nu_hat) - ref.nu).max() > 1e-4
+    first = plant.reset(sc.seed + 1).eta_hat.copy()
+    assert not np.array_equal(first, ref.eta_hat[0])
+    assert np.array_equal(plant.reset().eta_hat, ref.eta_hat[0])
+    # the Gymnasium observation's velocities are the estimate too (perfect sensing: the true ν)
+    vp = auvftc.VecPlant([sc])
+    vp.reset(0, sc.seed)
+    obs = vp._v.observe(0, [200.0] * 8)
+    assert np.array_equal(obs[12:18], plant.state.nu_hat.astype(np.float32))
+
+
 def test_step_n_and_checkpoints():
     sc = noisy_faulty()
     rng = np.random.default_rng(1)

@@ -165,15 +165,6 @@ def test_a_dvl_that_never_locks_warns():
         auvftc.simulate(sc.with_sensors("odin"))
 
 
-def test_a_plant_session_refuses_a_kit_rather_than_observe_the_truth():
-    # auvftc.Plant and the Gymnasium environments observe the true state: with a kit they
-    # would hand an outside controller what the vehicle cannot know
-    sc = auvftc.paper_scenario("ellipse-case1").with_sensors("odin")
-    with pytest.raises(auvftc.UnsupportedError, match="observes the true state"):
-        auvftc.Plant(sc)
-    auvftc.Plant(sc.with_sensors("perfect"))
-
-
 def _health_zero_episodes(r):
     """Per present sensor, how often its health fell to exactly 0 (an isolation or a silence:
     the health window's fraction of fused samples never reaches 0 otherwise)."""

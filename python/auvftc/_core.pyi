@@ -112,7 +112,7 @@ class PlantCheckpoint:
 class PlantSession:
     """The scenario's plant (controller ignored), stepped one control interval per ``step``.
     The flat state's ``columns``: t, eta, nu, eta_meas, eta_d, eta_r, tau, u_applied, K,
-    current."""
+    current, eta_hat, nu_hat."""
 
     def __init__(self, scenario_json: str) -> None: ...
     @property

@@ -10,8 +10,11 @@ run index from the environment's seeded generator and plays the Monte Carlo run 
 (same scenario, same random streams as ``auvftc.monte_carlo`` would run).
 
 - Action: normalized thrust commands a in [-1, 1]^m, u = (u_max + u_min)/2 + a (u_max − u_min)/2.
-- Observation (float32): [e, z1, nu, u_applied / u_scale] with e = η_meas − η_d (angles
-  wrapped), z1 = η_meas − η_R (the reference model of Eq. 9), u_scale = max(|u_min|, u_max).
+- Observation (float32): [e, z1, nu_hat, u_applied / u_scale] with e = η_meas − η_d (angles
+  wrapped), z1 = η_meas − η_R (the reference model of Eq. 9), u_scale = max(|u_min|, u_max):
+  what the vehicle measures, never the true state. With a sensor kit (``Scenario.sensors``)
+  η_meas and ν̂ are the navigation filter's estimates; with perfect sensing η_meas is η with
+  the scenario's ``eta_noise_std`` and ν̂ the true ν.
 - Reward: :class:`RegionReward` (configurable; any callable with its signature).
 - Terminated: the plant diverged (speed, position, pitch, numerical) or |e_i| > max_error_i;
   the reward then takes −terminal_penalty. Truncated: t ≥ episode_seconds. The step that
@@ -98,7 +101,7 @@ class _Engine:
         self.samples: list = [[] for _ in range(n)]
 
     def observe(self, i: int) -> np.ndarray:
-        """Plant i's observation [e, z1, nu, u_applied / u_scale] (float32, computed in the
+        """Plant i's observation [e, z1, nu_hat, u_applied / u_scale] (float32, computed in the
         core)."""
         return self.plants._v.observe(i, self._scale)
 

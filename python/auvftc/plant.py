@@ -53,11 +53,15 @@ def _wrap_angles(e: np.ndarray, n_dof: int) -> np.ndarray:
 class PlantState:
     """A plant's state as named views of one flat array (rows if 2-D: one per interval).
 
-    Attributes: ``t`` (s), ``eta``, ``nu``, ``eta_meas`` (η with the scenario's measurement
-    noise), ``eta_d`` (η_d(t)), ``eta_r`` (η_R of the reference model, Eq. 9), ``tau`` (N, N m,
-    delivered over the last interval), ``u_applied`` (N per thruster, after dynamics,
-    saturation and stuck faults), ``K`` (loss of effectiveness), ``current`` (NED, m/s); and
-    derived ``z1`` = η − η_R and ``e`` = η − η_d (angles wrapped). ``data`` is the raw array.
+    Attributes: ``t`` (s), ``eta``, ``nu`` (the true state), ``eta_meas`` (η with the
+    scenario's measurement noise; with a sensor kit the filter's η̂), ``eta_d`` (η_d(t)),
+    ``eta_r`` (η_R of the reference model, Eq. 9), ``tau`` (N, N m, delivered over the last
+    interval), ``u_applied`` (N per thruster, after dynamics, saturation and stuck faults),
+    ``K`` (loss of effectiveness), ``current`` (NED, m/s), ``eta_hat`` and ``nu_hat`` (what a
+    controller may read: with a sensor kit the navigation filter's estimates, fed the wrench
+    the commands were expected to deliver; with perfect sensing ``eta_meas`` and the true ν);
+    and derived ``z1`` = η − η_R and ``e`` = η − η_d (angles wrapped, on the true state).
+    ``data`` is the raw array.
     """
 
     __slots__ = ("data", "_sl", "n_dof")

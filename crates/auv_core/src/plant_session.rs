@@ -37,7 +37,9 @@ const DEFAULT_REFERENCE: (f64, f64) = (0.5, 1.0);
 /// measured η (with the scenario's noise), η_d(t), η_R(t) (the reference model of Eq. 9, so
 /// z1 = η − η_R), τ (N, N·m, delivered over the last interval), the applied thrust per
 /// thruster (N), K (loss of effectiveness per thruster at the start of the last interval), the
-/// earth-frame current (m/s) of the last interval.
+/// earth-frame current (m/s) of the last interval; η̂ and ν̂, what a controller may read: the
+/// navigation filter's estimate with a sensor kit (then `eta_meas` is η̂ as well), η with the
+/// scenario's noise and the true ν with perfect sensing.
 pub fn state_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
     vec![
         ("t", 1),
@@ -50,6 +52,8 @@ pub fn state_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
         ("u_applied", m),
         ("K", m),
         ("current", 3),
+        ("eta_hat", n),
+        ("nu_hat", n),
     ]
 }
 
@@ -88,6 +92,17 @@ pub struct PlantSession<const N: usize, const M: usize, V: Vehicle<N>> {
     kdiag: SVector<f64, M>,
     tau: SVector<f64, N>,
     vc: Vector3<f64>,
+    /// The sensing and navigation stages (a kit and its filter; perfect sensing passes the
+    /// measured η and the true ν through), run after every interval as in the closed loop.
+    sensing: crate::sensing::Sensing<N>,
+    navigation: crate::navigation::Navigation<N, V>,
+    meas: crate::sensing::Measurements<N>,
+    nav: crate::navigation::NavEstimate<N>,
+    /// The thrust the commands would deliver without a fault (the filter's model input, the
+    /// closed loop's expected thrust), and the thruster dynamics run on the commands for it.
+    dynamics_expected: Option<ThrusterDynamics<M>>,
+    u_expected: SVector<f64, M>,
+    seed: u64,
 }
 
 impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
@@ -99,6 +114,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
             _ => DEFAULT_REFERENCE,
         };
         let eta_d0: SVector<f64, N> = cl.trajectory.eval(0.0);
+        let kit = matches!(cl.sensing, crate::sensing::Sensing::Kit(_));
         let mut s = PlantSession {
             vehicle: cl.plant,
             thrusters: cl.thrusters,
@@ -126,6 +142,21 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
             kdiag: SVector::zeros(),
             tau: SVector::zeros(),
             vc: Vector3::zeros(),
+            sensing: if kit {
+                cl.sensing
+            } else {
+                // (perfect sensing's noise is drawn by the session's own stream, `measure`)
+                crate::sensing::Sensing::Perfect {
+                    eta_noise_std: SVector::zeros(),
+                    rng: sim::noise_rng(c.seed),
+                }
+            },
+            navigation: cl.navigation,
+            meas: Default::default(),
+            nav: Default::default(),
+            dynamics_expected: cl.dynamics_expected,
+            u_expected: SVector::zeros(),
+            seed: c.seed,
         };
         s.restart();
         s
@@ -136,6 +167,10 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
     pub fn reset(&mut self, seed: u64) -> Result<()> {
         self.current = GaussMarkovCurrent::new(self.current_params.clone(), seed)?;
         self.noise_rng = sim::noise_rng(seed);
+        self.seed = seed;
+        if let crate::sensing::Sensing::Kit(k) = &mut self.sensing {
+            k.reset(seed);
+        }
         self.restart();
         Ok(())
     }
@@ -153,12 +188,32 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
         self.vc = Vector3::zeros();
         let eta_d0: SVector<f64, N> = self.trajectory.eval(0.0);
         self.reference.restart(eta_d0, SVector::zeros());
+        if let Some(d) = self.dynamics_expected.as_mut() {
+            d.reset();
+        }
+        self.u_expected = SVector::zeros();
+        self.navigation.reset(&self.x0.eta, &self.x0.nu, self.seed);
         self.measure();
+    }
+
+    /// Whether the session senses through a kit and its filter.
+    fn has_kit(&self) -> bool {
+        matches!(self.sensing, crate::sensing::Sensing::Kit(_))
     }
 
     /// Draw the measurement of the current η (the closed loop's order: one draw per DOF per
     /// interval, only when some noise is set).
+    /// With a kit: sense the state at t and update the filter with the wrench the commands
+    /// were expected to deliver over the last interval (B ū), as the closed loop does.
     fn measure(&mut self) {
+        if self.has_kit() {
+            let t = self.t();
+            self.sensing.sense(t, &self.x, &mut self.meas);
+            let tau = self.thrusters.b * self.u_expected;
+            self.navigation.update(t, &self.meas, &tau, &mut self.nav);
+            self.eta_meas = self.nav.eta;
+            return;
+        }
         self.eta_meas = self.x.eta;
         if self.eta_noise_std.iter().any(|s| *s > 0.0) {
             for i in 0..N {
@@ -166,6 +221,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
                 self.eta_meas[i] += self.eta_noise_std[i] * n;
             }
         }
+        self.nav.eta = self.eta_meas;
+        self.nav.nu = self.x.nu;
     }
 
     /// Time now (s): intervals done × T, as the closed loop counts it.
@@ -230,6 +287,13 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
             }
         }
         self.reference.step(&eta_d, dt);
+        self.u_expected = match self.dynamics_expected.as_mut() {
+            None => lim.saturate(u_cmd, &self.u_expected, dt),
+            Some(d) => {
+                let lagged = d.step(&lim.clip_amplitude(u_cmd));
+                lim.saturate(&lagged, &self.u_expected, dt)
+            }
+        };
         self.applied = applied;
         self.kdiag = kdiag;
         self.tau = tau;
@@ -267,6 +331,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
         put(self.applied.as_slice());
         put(self.kdiag.as_slice());
         put(self.vc.as_slice());
+        put(self.nav.eta.as_slice());
+        put(self.nav.nu.as_slice());
     }
 }
 
@@ -300,16 +366,6 @@ macro_rules! each_plant {
 impl AnyPlant {
     /// Validate a scenario (as [`crate::config::build`] does) and make its plant session.
     pub fn new(c: &ScenarioConfig) -> Result<Self> {
-        // a session observes the true state (plus eta_noise_std): refuse a kit rather than
-        // hand an outside controller the truth it would not have
-        if c.sensors.is_kit() {
-            return Err(AuvError::Unsupported(
-                "a plant session (auvftc.Plant, the Gymnasium environments) observes the true \
-                 state; sensor kits run in simulate() and monte_carlo(), including your own \
-                 controller through simulate(controller=...)"
-                    .into(),
-            ));
-        }
         Ok(match config::build(c)? {
             AnySim::F6T4(s) => AnyPlant::F6T4(PlantSession::from_closed_loop(s, c)),
             AnySim::F6T5(s) => AnyPlant::F6T5(PlantSession::from_closed_loop(s, c)),

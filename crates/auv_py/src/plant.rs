@@ -40,8 +40,10 @@ fn state_vec(p: &AnyPlant) -> Vec<f64> {
 fn write_obs(p: &AnyPlant, inv_scale: &[f64], scratch: &mut [f64], out: &mut [f32]) {
     let (n, m) = p.dims();
     p.write_state(scratch);
-    // offsets of the flat state (plant_session::state_columns)
-    let (eta_meas, eta_d, eta_r, nu, ua) = (1 + 2 * n, 1 + 3 * n, 1 + 4 * n, 1 + n, 1 + 6 * n);
+    // offsets of the flat state (plant_session::state_columns): the measured η (η̂ with a
+    // kit) and ν̂, never the true state
+    let (eta_meas, eta_d, eta_r, ua) = (1 + 2 * n, 1 + 3 * n, 1 + 4 * n, 1 + 6 * n);
+    let nu = 1 + 7 * n + 2 * m + 3;
     for i in 0..n {
         let e = scratch[eta_meas + i] - scratch[eta_d + i];
         let e = if auv_core::guidance::is_angle(n, i) {
