@@ -257,6 +257,28 @@ impl<const M: usize> ThrustSensor<M> {
 /// nothing (a stuck thruster was read as healthy again 0.3 s after its onset). The restarted
 /// fit starts from the prior of the step's operating point. Units are normalised by the
 /// thruster's limit.
+///
+/// That short fit cannot see a partial loss of a thruster whose command hardly varies over
+/// its window and lies within the band: ODIN's vertical thrusters carry 2–6 N of their 200 N on
+/// the paper's ellipse, and a loss of 0.68 of 4.4 N was read as a healthy thruster with an offset
+/// of −3 N (k̂ = 0 for the whole run). The effectiveness of a thruster that still follows its
+/// command (not stuck, not lost) is therefore the **trend filter**: a scalar Kalman filter on
+/// the effectiveness a as a random walk (rate [`TREND_RATE`]) observed through y = a ū + noise
+/// (Anderson & Moore 1979, *Optimal Filtering*, §3.1; for parameter tracking, Ljung & Gunnarsson
+/// 1990, "Adaptation and tracking in system identification", Automatica 26(1)):
+///
+/// ```text
+///     P ← P + σ_w² T,   K = P ū / (ū² P + σ_y²),   â ← â + K (y − â ū),   P ← (1 − K ū) P
+/// ```
+///
+/// with σ_y the measurement noise over the limit. Its memory follows the information: a
+/// thruster carrying 0.01 of its limit is averaged over σ_y √T / (σ_w |ū|) = 1.7 s, one carrying
+/// half of it over 0.03 s, and while a command crosses zero the estimate is held instead of
+/// being pulled to a prior. Its loss 1 − â is reported when it exceeds [`TREND_SIGNIFICANCE`]
+/// √P; below, the short fit's effectiveness stands (a healthy thruster then reads exactly
+/// healthy, as the allocator's delivered wrench needs). A step (above) or a loss (the short
+/// fit below [`LOST`]) restarts it from the short fit with variance [`TREND_PRIOR_STD`]². A
+/// constant offset of the measurement is read as a loss; the simulated sensor has none.
 #[derive(Clone, Debug)]
 pub struct FeedbackEstimator<const M: usize> {
     /// Expected thrust, delayed like the measurement.
@@ -271,6 +293,14 @@ pub struct FeedbackEstimator<const M: usize> {
     /// Step threshold per thruster (fraction of its limit), and the samples in a row past it.
     step: SVector<f64, M>,
     over: [u32; M],
+    /// The trend filter per thruster: `[â, P]`.
+    trend: [[f64; 2]; M],
+    /// Its random walk's variance per interval, σ_w² T.
+    trend_q: f64,
+    /// Its measurement variance σ_y² per thruster (fractions of the limit squared).
+    trend_r: SVector<f64, M>,
+    /// The short fit's effectiveness (before the trend filter).
+    pub short: SVector<f64, M>,
     pub estimate: FaultEstimate<M>,
 }
 
@@ -290,6 +320,18 @@ pub const FEEDBACK_STEP: f64 = 0.1;
 /// ... in this many samples in a row restarts the thruster's window (see
 /// [`FeedbackEstimator`]).
 pub const FEEDBACK_STEP_SAMPLES: u32 = 1;
+
+/// Rate σ_w of the trend filter's random walk (per √s, see [`FeedbackEstimator`]): a loss that
+/// drifts by 0.1 in 10 s is one σ of the walk. Its lag on a loss growing at k̇ is k̇ times the
+/// memory: the fastest loss of Eq. 27 in the studies (final 1, τ = 10 s) grows at 0.022 /s
+/// 15 s after its onset, a lag of 0.04 on a thruster carrying 2 N of 200 N under 1 N of noise.
+pub const TREND_RATE: f64 = 0.03;
+/// Standard deviation of the trend filter's effectiveness when it (re)starts from the short
+/// fit.
+pub const TREND_PRIOR_STD: f64 = 0.1;
+/// A loss of the trend filter is reported when it exceeds this many of its standard deviations
+/// √P (a one-sided test at 0.13 %); below, the short fit's effectiveness stands.
+pub const TREND_SIGNIFICANCE: f64 = 3.0;
 
 /// The feedback fit of one thruster: min Σ λᵏ (y − a ū − c)² + ρ((a − a₀)² + (c − c₀)²) over
 /// a ∈ [0, 1], from the forgetting sums `s` = [Σ1, Σū, Σū², Σy, Σyū]:
@@ -327,6 +369,7 @@ impl<const M: usize> FeedbackEstimator<M> {
         let n_eff = 1.0 / (1.0 - lambda).max(1e-12);
         let band = u_ref.map(|r| FEEDBACK_BAND + 5.0 * noise_std / r / n_eff.sqrt());
         let step = u_ref.map(|r| FEEDBACK_STEP + 5.0 * noise_std / r);
+        let trend_r = u_ref.map(|r| (noise_std / r).powi(2).max(1e-12));
         FeedbackEstimator {
             line: vec![SVector::zeros(); delay_steps + 1],
             head: 0,
@@ -336,6 +379,10 @@ impl<const M: usize> FeedbackEstimator<M> {
             band,
             step,
             over: [0; M],
+            trend: [[1.0, TREND_PRIOR_STD * TREND_PRIOR_STD]; M],
+            trend_q: TREND_RATE * TREND_RATE * dt,
+            trend_r,
+            short: SVector::repeat(1.0),
             estimate: FaultEstimate::healthy(),
         }
     }
@@ -363,6 +410,7 @@ impl<const M: usize> FeedbackEstimator<M> {
             };
             if self.over[i] >= FEEDBACK_STEP_SAMPLES {
                 self.sums[i] = [0.0; 5];
+                self.trend[i][1] = f64::INFINITY;
                 self.over[i] = 0;
             }
             let s = &mut self.sums[i];
@@ -387,9 +435,36 @@ impl<const M: usize> FeedbackEstimator<M> {
                 };
                 ridge_fit(s, r, a0, c0)
             };
-            let eff = a.clamp(0.0, 1.0);
+            let short = a.clamp(0.0, 1.0);
             let c = c * self.u_ref[i];
-            let stuck = eff < LOST && c.abs() > STUCK_FRACTION * self.u_ref[i];
+            let stuck = short < LOST && c.abs() > STUCK_FRACTION * self.u_ref[i];
+            self.short[i] = short;
+            // a thruster that still follows its command: the trend fit (see the type's doc)
+            let eff = if short < LOST {
+                // (a lost or stuck thruster: the trend filter starts again from the short fit
+                // when it follows its command again)
+                self.trend[i] = [short, TREND_PRIOR_STD * TREND_PRIOR_STD];
+                short
+            } else {
+                let tf = &mut self.trend[i];
+                if !tf[1].is_finite() {
+                    // restarted by a step: from the short fit of the step's operating point
+                    *tf = [short, TREND_PRIOR_STD * TREND_PRIOR_STD];
+                }
+                let p = tf[1] + self.trend_q;
+                let k = p * x / (x * x * p + self.trend_r[i]);
+                tf[0] += k * (y - tf[0] * x);
+                tf[1] = (1.0 - k * x) * p;
+                // a loss is reported when it is significant, TREND_SIGNIFICANCE standard
+                // deviations of the filter; otherwise the short fit stands (healthy within its
+                // band). Clipping the estimate of a healthy thruster at 1 instead would bias it
+                // low by about 0.4 σ, and the allocator would over-command every thruster.
+                if 1.0 - tf[0] > TREND_SIGNIFICANCE * tf[1].sqrt() {
+                    tf[0].clamp(0.0, 1.0)
+                } else {
+                    short
+                }
+            };
             self.estimate.effectiveness[i] = eff;
             self.estimate.stuck[i] = stuck;
             self.estimate.stuck_thrust[i] = if stuck { c } else { 0.0 };
@@ -661,7 +736,7 @@ mod tests {
             feed(&mut est, (0..200).map(|_| (100.0, 100.0)));
             assert_eq!(est.estimate.effectiveness[0], 1.0);
             feed(&mut est, std::iter::once((100.0, 100.0 - short)));
-            let e = est.estimate.effectiveness[0];
+            let e = est.short[0];
             if restarts {
                 assert!((e - (100.0 - short) / 100.0).abs() < 1e-9, "{short} N: {e}");
             } else {
@@ -680,8 +755,14 @@ mod tests {
         for (short, beyond) in [(0.0208 * 200.0, true), (0.0192 * 200.0, false)] {
             let mut est = feedback_one();
             feed(&mut est, (0..300).map(|_| (100.0, 100.0 - short)));
-            let e = est.estimate.effectiveness[0];
+            let e = est.short[0];
             let d = short / 200.0;
+            // the reported effectiveness is the trend fit's ratio either way
+            let ratio = (100.0 - short) / 100.0;
+            assert!(
+                (est.estimate.effectiveness[0] - ratio).abs() < 1e-6,
+                "{short} N"
+            );
             if beyond {
                 assert!((e - (x - d) / x).abs() < 1e-9, "{short} N: {e}");
             } else {
@@ -711,7 +792,7 @@ mod tests {
             assert!((ym - xm).abs() <= 0.02, "outside the band at {k}");
         }
         let (a, c) = ridge_fit(&s, 2e-3, 1.0, 0.0);
-        let got = est.estimate.effectiveness[0];
+        let got = est.short[0];
         assert!((got - a).abs() < 1e-12, "{got} vs {a} (c {c})");
         // and the prior moves it: without it the fit is the line itself
         assert!((a - 0.9).abs() > 1e-4, "{a}");
@@ -767,6 +848,81 @@ mod tests {
                 assert_eq!(e, latched, "a {a}, {u} N");
             }
         }
+    }
+
+    /// The trend filter's lag on a loss that grows at a constant rate is the closed form of a
+    /// random-walk Kalman filter in steady state: prior variance P⁻ = (q + √(q² + 4qR/ū²))/2,
+    /// gain g = ū²P⁻/(ū²P⁻ + R), lag (1 − g) k̇ T / g, with q = (0.03 /√s)² T, R = (1 N /
+    /// 200 N)², ū = 4 N of 200 N, k̇ = 0.01 /s: 0.0083. The short fit alone reads this
+    /// thruster as healthy (the band), which is why the trend filter exists.
+    #[test]
+    fn trend_filter_lag_on_a_ramp_is_the_closed_form() {
+        let (dt, x, rate) = (0.01, 0.02, 0.01);
+        let mut est = FeedbackEstimator::<1>::new(0, 0.2, dt, SVector::repeat(200.0), 1.0);
+        let n = 3000;
+        for k in 1..=n {
+            let a = 1.0 - rate * k as f64 * dt;
+            est.update(&SVector::repeat(200.0 * x), &SVector::repeat(200.0 * a * x));
+        }
+        let truth = 1.0 - rate * n as f64 * dt;
+        let lag = est.estimate.effectiveness[0] - truth;
+        let (q, r) = (0.03f64 * 0.03 * dt, (1.0f64 / 200.0).powi(2));
+        let p = (q + (q * q + 4.0 * q * r / (x * x)).sqrt()) / 2.0;
+        let g = x * x * p / (x * x * p + r);
+        let want = (1.0 - g) * rate * dt / g;
+        assert!((lag / want - 1.0).abs() < 0.01, "lag {lag} vs {want}");
+        assert!((want - 0.0083).abs() < 1e-4, "{want}");
+        assert!(est.short[0] > 0.95, "the short fit: {}", est.short[0]);
+    }
+
+    /// A steady loss is reported at 3.1 standard deviations of the trend filter and not at
+    /// 2.9 (the short fit, healthy within its band, stands), with the filter's σ = √P in its
+    /// steady state at 4 N of 200 N under 1 N of noise (0.027, the closed form of the lag test).
+    #[test]
+    fn trend_filter_reports_a_loss_beyond_three_sigma() {
+        let (dt, x) = (0.01, 0.02);
+        let (q, r) = (0.03f64 * 0.03 * dt, (1.0f64 / 200.0).powi(2));
+        let p = (q + (q * q + 4.0 * q * r / (x * x)).sqrt()) / 2.0;
+        let sigma = (p * r / (x * x * p + r)).sqrt();
+        assert!((sigma - 0.0273).abs() < 1e-3, "{sigma}");
+        for (z, reported) in [(3.1, true), (2.9, false)] {
+            let a = 1.0 - z * sigma;
+            let mut est = FeedbackEstimator::<1>::new(0, 0.2, dt, SVector::repeat(200.0), 1.0);
+            feed(&mut est, (0..6000).map(|_| (200.0 * x, 200.0 * a * x)));
+            assert!((est.trend[0][1].sqrt() / sigma - 1.0).abs() < 1e-6);
+            let e = est.estimate.effectiveness[0];
+            if reported {
+                assert!((e - a).abs() < 1e-6, "{z} σ: {e} vs {a}");
+            } else {
+                assert_eq!(e, est.short[0], "{z} σ");
+                assert!(e > a + 0.05, "{z} σ: {e}");
+            }
+        }
+    }
+
+    /// A restart of the trend filter (here a step's) starts it from the short fit with the
+    /// variance 0.1²: one sample at 6 N of 200 N then moves it by the gain of that variance,
+    /// p ū / (ū² p + R), p = 0.1² + q, by hand.
+    #[test]
+    fn trend_filter_restarts_from_the_short_fit_with_a_tenth() {
+        let dt = 0.01;
+        let mut est = FeedbackEstimator::<1>::new(0, 0.2, dt, SVector::repeat(200.0), 1.0);
+        feed(&mut est, (0..300).map(|_| (6.0, 6.0)));
+        est.trend[0][1] = f64::INFINITY;
+        feed(&mut est, std::iter::once((6.0, 4.0)));
+        let (x, y) = (0.03, 0.02);
+        let short = est.short[0];
+        let p = 0.1 * 0.1 + 0.03 * 0.03 * dt;
+        let want = short + p * x * (y - short * x) / (x * x * p + (1.0f64 / 200.0).powi(2));
+        let got = est.trend[0][0];
+        assert!((got - want).abs() < 1e-9, "{got} vs {want} (short {short})");
+        assert!(
+            (got - short).abs() > 0.05,
+            "the sample moved it: {got} {short}"
+        );
+        // a loss of 0.09 against a σ of 0.09 is not significant: the short fit stands
+        assert!(est.trend[0][1].sqrt() > 0.08 && 1.0 - got < 3.0 * est.trend[0][1].sqrt());
+        assert_eq!(est.estimate.effectiveness[0], short);
     }
 
     #[test]
