@@ -521,6 +521,29 @@ pub fn build_thrusters<const N: usize, const M: usize>(
     }
 }
 
+/// The time constant (s) of the motion estimator's smoothing with `sensors`:
+/// [`crate::estimation::motion::NAV_SMOOTHING_PERIODS`] periods of the kit's velocity aid (the
+/// DVL), or without one of its fastest position aid (USBL, GNSS); 0 with perfect sensing or
+/// with no aid at all.
+pub fn motion_smoothing(sensors: &SensingConfig) -> f64 {
+    let SensingConfig::Kit(kit) = sensors else {
+        return 0.0;
+    };
+    let dvl = kit.dvl.as_ref().map_or(0.0, |d| d.rate);
+    let rate = if dvl > 0.0 {
+        dvl
+    } else {
+        let usbl = kit.usbl.as_ref().map_or(0.0, |u| u.rate);
+        let gnss = kit.gnss.as_ref().map_or(0.0, |g| g.rate);
+        usbl.max(gnss)
+    };
+    if rate > 0.0 {
+        crate::estimation::motion::NAV_SMOOTHING_PERIODS / rate
+    } else {
+        0.0
+    }
+}
+
 /// The range of each passive DOF from `thrusters.passive_range` (m; angles in rad), +∞ where
 /// none is given. A name must be a DOF the vehicle leaves passive (`controlled`: the DOFs
 /// the thrusters act on) and its range a number > 0.
@@ -699,7 +722,7 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
     c.fault_estimation.validate(c.dt)?;
     allocation.set_excitation(c.fault_estimation.excitation(), c.dt);
     let capacity = allocation.believed_capacity();
-    let estimator = FaultEstimator::new(
+    let mut estimator = FaultEstimator::new(
         &c.fault_estimation,
         &nominal,
         &thrusters,
@@ -707,6 +730,9 @@ fn build_typed<const N: usize, const M: usize, V: Vehicle<N> + MakeRpf<N, M>>(
         c.dt,
         c.seed,
     )?;
+    if let FaultEstimator::Motion(m) = &mut estimator {
+        m.set_smoothing(motion_smoothing(&c.sensors), c.dt);
+    }
     let g = &c.guidance;
     let path = if g.reference == ReferenceKind::Saturated {
         PathEnvelope::of(&c.trajectory, c.t_final)
@@ -1077,4 +1103,37 @@ pub fn presets_json() -> String {
         },
     })
     .to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kit(dvl: f64, usbl: f64, gnss: f64) -> SensingConfig {
+        let dvl = format!(
+            r#"{{"rate": {dvl}, "latency": 0.0, "std_fixed": 0.01, "std_proportional": 0.0,
+                "max_velocity": 3.0, "min_altitude": 0.1, "max_altitude": 100.0,
+                "dropout_probability": 0.0}}"#
+        );
+        let usbl = format!(
+            r#"{{"rate": {usbl}, "latency": 0.0, "std_fixed": 0.1, "std_slant": 0.0,
+                "outlier_probability": 0.0, "outlier_std": 1.0}}"#
+        );
+        let gnss = format!(r#"{{"rate": {gnss}, "latency": 0.0, "std": 1.0, "max_depth": 1.0}}"#);
+        serde_json::from_str(&format!(
+            r#"{{"kind": "kit", "dvl": {dvl}, "usbl": {usbl}, "gnss": {gnss}}}"#
+        ))
+        .unwrap()
+    }
+
+    /// The motion estimator's smoothing with a kit is two periods of its velocity aid: the
+    /// DVL's (8 Hz: 0.25 s), without a DVL the fastest position aid's (USBL 2 Hz beside GNSS
+    /// 1 Hz: 1 s); none with perfect sensing or without any aid.
+    #[test]
+    fn motion_smoothing_is_two_periods_of_the_velocity_aid() {
+        assert_eq!(motion_smoothing(&SensingConfig::Perfect), 0.0);
+        assert!((motion_smoothing(&kit(8.0, 1.0, 0.0)) - 0.25).abs() < 1e-12);
+        assert!((motion_smoothing(&kit(0.0, 2.0, 1.0)) - 1.0).abs() < 1e-12);
+        assert_eq!(motion_smoothing(&kit(0.0, 0.0, 0.0)), 0.0);
+    }
 }

@@ -118,6 +118,11 @@ pub const FAST_OTHER_COS2: f64 = 0.5;
 pub const FAST_PERSIST: f64 = 0.05;
 /// Memory (s) of the residual's running mean energy (fault-free intervals only).
 pub const FAST_MEMORY: f64 = 10.0;
+/// With a sensor kit, the time constant of the smoothing of τ̂ and ū
+/// ([`MotionEstimator::set_smoothing`]) in periods of the kit's velocity aid (the DVL; without
+/// one, the fastest position aid): each correction of ν̂ is spread over two of its periods
+/// instead of being read as one interval's acceleration. ODIN's kit (DVL at 8 Hz): 0.25 s.
+pub const NAV_SMOOTHING_PERIODS: f64 = 2.0;
 /// Memory of the scale and current fit, in units of `window`.
 pub const FIT_MEMORY: f64 = 1000.0;
 /// Largest current the estimator believes, per earth axis (m/s).
@@ -214,6 +219,11 @@ pub struct MotionEstimator<const N: usize, const M: usize, V: Vehicle<N>> {
     /// A fault is suspected: the scale and the bias are held.
     suspect: bool,
     suspect_time: f64,
+    /// Gain per interval of the first-order smoothing of τ̂ and ū (0: none, the default; see
+    /// [`MotionEstimator::set_smoothing`]).
+    smooth: f64,
+    tau_s: Option<SVector<f64, N>>,
+    ubar_s: SVector<f64, M>,
     pub estimate: FaultEstimate<M>,
 }
 
@@ -294,8 +304,33 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
             isolated_at: f64::NEG_INFINITY,
             suspect: false,
             suspect_time: 0.0,
+            smooth: 0.0,
+            tau_s: None,
+            ubar_s: SVector::zeros(),
             estimate: FaultEstimate::healthy(),
         }
+    }
+
+    /// Smooth the wrench τ̂ inferred from the motion, and the expected thrust ū alike, by a
+    /// first-order filter of `time_constant` (s) before the fit and the tests (0: none).
+    ///
+    /// With a sensor kit the estimator reads the navigation filter's ν̂, which the filter
+    /// corrects at each velocity aid's sample (the DVL's ping): differenced over one control
+    /// interval, a correction of a few mm/s is an acceleration of tenths of m/s², hundreds of
+    /// newtons on ODIN, every ping. That noise filled the residual's energy, so a total
+    /// failure explained too small a share of it and was never isolated (0 of 30 with the ODIN
+    /// kit; the vehicle capsized in 7). The same linear filter on both sides of
+    /// τ̂ ≈ f Σ êᵢ bᵢ ūᵢ + d keeps every hypothesis exact (a filter commutes with the
+    /// constant columns bᵢ), so the fit is the same fit on smoothed data (the "filtered
+    /// regressors" of system identification: Ljung 1999, *System Identification*, §7.4).
+    /// The loop sets `time_constant` to [`NAV_SMOOTHING_PERIODS`] periods of the kit's
+    /// velocity aid; perfect sensing keeps none (the paper's streams, to the bit).
+    pub fn set_smoothing(&mut self, time_constant: f64, dt: f64) {
+        self.smooth = if time_constant > 0.0 {
+            1.0 - (-dt / time_constant).exp()
+        } else {
+            0.0
+        };
     }
 
     /// One interval from `x0` (at t) to `x1` (at `t1` = t + dt) under the expected thrust
@@ -336,6 +371,27 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
         if !tau_hat.iter().all(|x| x.is_finite()) {
             return;
         }
+        // with a kit, τ̂ and ū through the same first-order filter (set_smoothing), started at
+        // the first interval's values
+        let ubar_in = ubar;
+        let (tau_hat, ubar_v) = if self.smooth > 0.0 {
+            let a = self.smooth;
+            let ts = match self.tau_s {
+                Some(ts) => {
+                    self.ubar_s += (ubar_in - self.ubar_s) * a;
+                    ts + (tau_hat - ts) * a
+                }
+                None => {
+                    self.ubar_s = *ubar_in;
+                    tau_hat
+                }
+            };
+            self.tau_s = Some(ts);
+            (ts, self.ubar_s)
+        } else {
+            (tau_hat, *ubar_in)
+        };
+        let ubar = &ubar_v;
         // the wrench the thrusters deliver as currently believed
         let est = &self.estimate;
         let mut g = SVector::<f64, N>::zeros();
@@ -720,6 +776,28 @@ mod tests {
         log.iter()
             .find(|(_, e)| p(e))
             .map_or(f64::INFINITY, |(t, _)| *t)
+    }
+
+    /// The smoothing is a first-order filter of its time constant on τ̂ and ū alike: its gain
+    /// per interval is 1 − exp(−T/τ) (0.25 s at T = 0.01 s: 0.0392), none at 0 (the default).
+    /// What it does with a kit is measured in tests/test_sensing.py.
+    #[test]
+    fn smoothing_gain_is_that_of_a_first_order_filter() {
+        let mut m = MotionEstimator::<6, 8, Fossen6>::new(
+            Fossen6::odin(),
+            odin_b(),
+            SVector::repeat(400.0),
+            SVector::repeat(200.0),
+            1.0,
+            20.0,
+            DT,
+        );
+        assert_eq!(m.smooth, 0.0);
+        m.set_smoothing(0.25, DT);
+        assert!((m.smooth - (1.0 - (-0.04f64).exp())).abs() < 1e-15);
+        assert!((m.smooth - 0.0392).abs() < 1e-4);
+        m.set_smoothing(0.0, DT);
+        assert_eq!(m.smooth, 0.0);
     }
 
     #[test]
