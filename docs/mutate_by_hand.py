@@ -98,6 +98,7 @@ MUTATIONS = [
     *const(E, "TREND_RATE", "0.03", "0.033", "0.027"),
     *const(E, "TREND_PRIOR_STD", "0.1", "0.11", "0.09"),
     *const(E, "TREND_SIGNIFICANCE", "3.0", "3.3", "2.7"),
+    *const(MO, "NAV_SMOOTHING_PERIODS", "2.0", "2.2", "1.8"),
     *default(E, "default_noise", "1.0", "1.1", "0.9"),
     *default(E, "default_delay", "0.05", "0.055", "0.045"),
     *default(E, "default_feedback_window", "0.2", "0.22", "0.18"),
