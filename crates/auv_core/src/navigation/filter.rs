@@ -12,10 +12,14 @@
 //! - translation, per NED axis i: [p_i, v_i, a_i, b_i]: the acceleration a_i is a
 //!   constant-acceleration state driven by white jerk (Bar-Shalom et al. 2001 §6.3.3), added to
 //!   the nominal model's NED acceleration R(Θ̂)(ν̇ + ω̂ × v) under the wrench the allocator
-//!   believes delivered (`model` prediction, the default) or alone (`kinematic`); b_i is the
-//!   bias of the DVL velocity rotated to NED by an attitude that carries the AHRS's per-run
-//!   bias, a first-order Gauss–Markov process whose variance is that bias seen through
-//!   [v]×. Fused with the DVL (v + b), the depth, USBL and GNSS fixes (p).
+//!   believes delivered (`model` prediction, the default) or alone (`kinematic`). b_i is
+//!   what the AHRS's per-run attitude bias does to the DVL velocity rotated to NED by the
+//!   AHRS's attitude: on the north and east axes the heading bias δψ itself (rad), seen
+//!   through the measured velocity (the DVL row [0, 1, 0, ∓v_E/N], `dvl_row`),
+//!   a constant the USBL's fixes observe; the two axes' estimates, combined, are taken out of
+//!   the heading the filter outputs. On the down axis a velocity bias, first-order
+//!   Gauss–Markov with the roll/pitch bias's variance seen through [v]×. Fused with the DVL
+//!   (v + b, at the sample's time of validity), the depth, USBL and GNSS fixes (p).
 //!
 //! The cross-covariances between channels are neglected; the attitude estimate's own error is
 //! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). Sensing and this filter cost 7.2 k instructions
@@ -30,7 +34,10 @@
 //! lag's process noise added to its variance. Its innovation is taken against the estimate at
 //! t_f (kept over `delay_horizon`) moved by every correction made since, carried back to t_f
 //! through the motion (running sums, O(1)), so overlapping fixes in flight are not counted
-//! twice.
+//! twice. A DVL sample (latency of a few intervals) is compared with v̂(t_f) the same way and
+//! fused exactly through Cov(x, z) = (P − Q_L) h ([`super::kalman::Kf::delayed_covariance`]):
+//! fusing it as the current velocity left the BlueROV2 Heavy's v̂ 3–5 mm/s off along its path
+//! (its 4 ms latency is one control interval, in which the thrust answers the ping).
 //!
 //! **Sensor faults** (Gustafsson 2000 ch. 3; Blanke et al. 2016 ch. 7): each sensor's
 //! measurement vector is gated on its joint normalised innovation squared (χ² of its
@@ -66,7 +73,7 @@ pub const INIT_ACCEL_STD: f64 = 0.1;
 /// Smallest measurement variance the filter uses (units²): a noiseless sensor still leaves
 /// room for the filter's own approximations (delayed fixes, decoupled channels).
 pub const R_FLOOR: f64 = 1e-8;
-/// Time constant of the DVL velocity bias (s): it changes as the heading turns.
+/// Time constant of the vertical DVL velocity bias (s): it changes as the heading turns.
 pub const DVL_BIAS_TIME: f64 = 10.0;
 /// Time constant of the health's exponential window (s).
 pub const HEALTH_WINDOW: f64 = 2.0;
@@ -181,11 +188,13 @@ impl Sums {
     }
 }
 
-/// p̂ after one interval's updates and the correction sums then, for delayed fixes.
+/// p̂ and v̂ after one interval's updates and the correction sums then, for delayed fixes and
+/// delayed DVL samples.
 #[derive(Clone, Copy, Debug)]
 struct Past {
     t: f64,
     p: [f64; 3],
+    v: [f64; 3],
     sums: [Sums; 3],
 }
 
@@ -230,6 +239,9 @@ pub struct NavFilter<const N: usize, V: Vehicle<N>> {
     rate_q: f64,
     /// The linear channel's process noise per interval (without the bias's).
     pos_q: Matrix4<f64>,
+    /// Each linear channel's transition and process noise of the last interval (for the
+    /// delayed DVL samples' lag).
+    last_fq: [(Matrix4<f64>, Matrix4<f64>); 3],
     /// χ² gates for 1, 2 and 3 degrees of freedom.
     gate: [f64; 4],
     /// p̂ after each interval's update, over the delay horizon.
@@ -250,6 +262,9 @@ pub struct NavFilter<const N: usize, V: Vehicle<N>> {
     /// bits, and them): the prediction, the DVL's rotation and the output read the same Θ̂
     /// from one interval's output to the next one's DVL update.
     trig: ([u64; 3], Trig),
+    /// The same for the AHRS's attitude (the DVL's rotation), which differs from the
+    /// estimate's by the heading bias.
+    trig_ahrs: ([u64; 3], Trig),
 }
 
 #[inline]
@@ -364,11 +379,13 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             t_anchor: 0.0,
             gyro_bias_var: kit.gyro.as_ref().map_or(0.0, |g| g.bias * g.bias) + GYRO_BIAS_VAR_FLOOR,
             pos_q,
+            last_fq: [(Matrix4::identity(), pos_q); 3],
             gate,
             history: vec![
                 Past {
                     t: 0.0,
                     p: [0.0; 3],
+                    v: [0.0; 3],
                     sums: [Sums::default(); 3],
                 };
                 cap
@@ -381,6 +398,7 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             noisy,
             started: false,
             trig: ([f64::NAN.to_bits(); 3], Trig::of_angles(0.0, 0.0, 0.0)),
+            trig_ahrs: ([f64::NAN.to_bits(); 3], Trig::of_angles(0.0, 0.0, 0.0)),
         }
     }
 
@@ -405,7 +423,17 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
                     0.0,
                     0.0,
                 ),
-                Vector4::new(sp * sp, sv * sv, INIT_ACCEL_STD.powi(2), 1e-8),
+                // the horizontal axes' fourth state is the AHRS's heading bias (rad)
+                Vector4::new(
+                    sp * sp,
+                    sv * sv,
+                    INIT_ACCEL_STD.powi(2),
+                    if i < 2 {
+                        self.att_bias_var[2].max(1e-8)
+                    } else {
+                        1e-8
+                    },
+                ),
             );
             // the channel tracks the AHRS's angle Θ + b_AHRS: its start, drawn about the true
             // Θ, is off by the AHRS's per-run bias too (σ_b² added), else a bias beyond the
@@ -439,6 +467,30 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         Vector3::new(self.att[0].x[0], self.att[1].x[0], self.att[2].x[0])
     }
 
+    /// The AHRS's heading bias as the two horizontal channels estimate it (rad), and its
+    /// variance: the two channels' estimates of the same constant combined by their inverse
+    /// variances, x = (x_N P_E + x_E P_N) / (P_N + P_E), P = P_N P_E / (P_N + P_E).
+    #[inline]
+    pub fn heading_bias(&self) -> (f64, f64) {
+        let (xn, pn) = (self.pos[0].x[3], self.pos[0].p[(3, 3)]);
+        let (xe, pe) = (self.pos[1].x[3], self.pos[1].p[(3, 3)]);
+        let s = pn + pe;
+        if s > 0.0 {
+            ((xn * pe + xe * pn) / s, pn * pe / s)
+        } else {
+            (0.5 * (xn + xe), 0.0)
+        }
+    }
+
+    /// Θ̂ with the estimated AHRS heading bias taken out: the vehicle's attitude, where
+    /// [`Self::theta`] is the AHRS's (Θ + b_AHRS).
+    #[inline]
+    fn theta_true(&self) -> Vector3<f64> {
+        let mut th = self.theta();
+        th[2] = ssa(th[2] - self.heading_bias().0);
+        th
+    }
+
     /// sin/cos of Θ̂ (computed again only when Θ̂ changed since the last call).
     #[inline]
     fn trig_of(&mut self, th: &Vector3<f64>) -> Trig {
@@ -449,11 +501,23 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         self.trig.1
     }
 
+    /// [`Self::trig_of`] for the AHRS's attitude (its own cache).
+    #[inline]
+    fn trig_ahrs_of(&mut self, th: &Vector3<f64>) -> Trig {
+        let bits = [th[0].to_bits(), th[1].to_bits(), th[2].to_bits()];
+        if bits != self.trig_ahrs.0 {
+            self.trig_ahrs = (bits, Trig::of_angles(th[0], th[1], th[2]));
+        }
+        self.trig_ahrs.1
+    }
+
     /// Propagate the translation and rate channels over one control interval with the wrench
     /// `tau` believed delivered (the attitude follows in [`Self::predict_attitude`]).
     fn predict(&mut self, tau: &SVector<f64, N>) {
         let dt = self.dt;
-        let th = self.theta();
+        // the true attitude: the model's body velocity and its acceleration's rotation to NED
+        // need R(Θ), not R(Θ + b_AHRS)
+        let th = self.theta_true();
         let tr = self.trig_of(&th);
         let r = tr.rzyx();
         let v_ned = Vector3::new(self.pos[0].x[1], self.pos[1].x[1], self.pos[2].x[1]);
@@ -482,28 +546,36 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             Prediction::Kinematic => SVector::zeros(),
         };
         let a_ned = r * (Vector3::new(nu_dot[0], nu_dot[1], nu_dot[2]) + w.cross(&v_b));
-        // the DVL bias: first-order Gauss–Markov, time constant DVL_BIAS_TIME, its variance
-        // that of the AHRS bias seen through the rotation (Σ_k S_ik² σ²_bias,k, S = [v]×)
+        // the vertical DVL bias: first-order Gauss–Markov, time constant DVL_BIAS_TIME, its
+        // variance that of the AHRS's roll/pitch bias seen through the rotation
+        // (Σ_k S_Dk² σ²_bias,k, S = [v]×); the horizontal axes' fourth state is the AHRS's
+        // heading bias, a constant walking with the AHRS's bias walk (see [`Self::dvl_row`])
         let phi = 1.0 - dt / DVL_BIAS_TIME;
         // the acceleration state decays (first-order Gauss–Markov, ACCEL_TIME): without
         // velocity aiding the prediction falls back on the model instead of a drifting a
         let psi = 1.0 - dt / ACCEL_TIME;
         #[rustfmt::skip]
-        let f = Matrix4::new(
+        let mut f = Matrix4::new(
             1.0, dt,  0.5 * dt * dt, 0.0,
             0.0, 1.0, dt,            0.0,
             0.0, 0.0, psi,           0.0,
-            0.0, 0.0, 0.0,           phi,
+            0.0, 0.0, 0.0,           1.0,
         );
-        let sk = crate::kinematics::skew(&v_ned);
         for i in 0..3 {
-            let var_b: f64 = (0..3)
-                .map(|k| sk[(i, k)] * sk[(i, k)] * self.att_bias_var[k])
-                .sum();
             let mut q = self.pos_q;
-            q[(3, 3)] = 2.0 * var_b * dt / DVL_BIAS_TIME;
+            if i < 2 {
+                f[(3, 3)] = 1.0;
+                q[(3, 3)] = self.ahrs_walk_q;
+            } else {
+                // S_D = [−v_E, v_N, 0]
+                let var_b = v_ned[1] * v_ned[1] * self.att_bias_var[0]
+                    + v_ned[0] * v_ned[0] * self.att_bias_var[1];
+                f[(3, 3)] = phi;
+                q[(3, 3)] = 2.0 * var_b * dt / DVL_BIAS_TIME;
+            }
             let u = Vector4::new(0.5 * a_ned[i] * dt * dt, a_ned[i] * dt, 0.0, 0.0);
             self.pos[i].predict(&f, &u, &q);
+            self.last_fq[i] = (f, q);
             self.rate[i].predict(nu_dot[3 + i] * dt, self.rate_q);
         }
         self.w_prev = w;
@@ -596,6 +668,75 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         self.att[2].x[0] = ssa(self.att[2].x[0]);
     }
 
+    /// The DVL's measurement row of NED axis `i` and the variance (m²/s²) of the part of its
+    /// attitude-bias error the row does not model, for the measured NED velocity `z`
+    /// (= R(Θ̂) v_DVL, Θ̂ the AHRS's attitude) and S = [z]×.
+    ///
+    /// An attitude error δθ (NED rotation vector) rotates the velocity: z = v − S δθ to first
+    /// order (Farrell 2008, §11.2; Groves 2013, Eq. 14.49 for a DVL's misalignment). The
+    /// AHRS's heading bias δψ is a rotation about the D axis, so z_N = v_N − z_E δψ and
+    /// z_E = v_E + z_N δψ: a constant (it walks with the AHRS's bias walk) seen through a
+    /// known regressor. The horizontal channels hold it as their fourth state,
+    /// h = [0, 1, 0, −z_E] and [0, 1, 0, z_N], and the USBL's fixes observe it from the
+    /// drift of the integrated DVL velocity. The roll/pitch biases' part (through S_N3 = −v_D,
+    /// S_E3 = v_D; 4e-4 m/s for 0.5° at 0.05 m/s) is added to the noise; the vertical axis
+    /// keeps its velocity bias state (h = [0, 1, 0, 1]).
+    #[inline]
+    fn dvl_row(&self, i: usize, z: &Vector3<f64>, sk: &Matrix3<f64>) -> (Vector4<f64>, f64) {
+        match i {
+            0 => (
+                Vector4::new(0.0, 1.0, 0.0, -z[1]),
+                sk[(0, 1)] * sk[(0, 1)] * self.att_bias_var[1],
+            ),
+            1 => (
+                Vector4::new(0.0, 1.0, 0.0, z[0]),
+                sk[(1, 0)] * sk[(1, 0)] * self.att_bias_var[0],
+            ),
+            _ => (H_VELOCITY, 0.0),
+        }
+    }
+
+    /// A DVL sample of time t_f = t − L (its latency rounded up to the control grid) on NED
+    /// axis `i`: `h` its row at t_f, `y_past` the measured velocity less v̂(t_f) moved by
+    /// every correction since (as the delayed fixes), `r` its noise. The sample measures the
+    /// current state through h_L = F_Lᵀ⁻¹ h, F_L = F^n over the lag's n intervals, and its
+    /// lag's process noise Q_L = Σ_{j<n} F^j Q F^jᵀ is that of the last interval's F, Q
+    /// (fixed over a lag of a few intervals). Fused exactly, through Cov(x, z) = (P − Q_L) h_L
+    /// ([`super::kalman::Kf::delayed_covariance`]); where a fix fused during the lag makes
+    /// P − Q_L indefinite, Q_L's share h_Lᵀ Q_L h_L is added to the noise instead (the delayed
+    /// fixes' conservative form). Returns the row, the innovation and the covariance (None: the
+    /// conservative form, fused by the Joseph update with noise r + h_Lᵀ Q_L h_L).
+    fn delayed_dvl_row(
+        &self,
+        i: usize,
+        lag: f64,
+        h: &Vector4<f64>,
+        y_past: f64,
+        r: f64,
+    ) -> (Vector4<f64>, Innovation, Option<Vector4<f64>>) {
+        let n = ((lag / self.dt).round() as usize).max(1);
+        let (f, q) = &self.last_fq[i];
+        let (mut fl, mut ql) = (Matrix4::identity(), Matrix4::zeros());
+        for _ in 0..n {
+            fl = f * fl;
+            ql = f * ql * f.transpose() + q;
+        }
+        let hl = match fl.transpose().try_inverse() {
+            Some(m) => m * h,
+            None => *h,
+        };
+        // the bias state is constant over the lag's handful of intervals: its share of the
+        // innovation is today's
+        let y = y_past - h[3] * self.pos[i].x[3];
+        match self.pos[i].delayed_covariance(&hl, r, &ql) {
+            Some((s, c)) => (hl, Innovation { y, s }, Some(c)),
+            None => {
+                let s = (self.pos[i].p * hl).dot(&hl) + r + hl.dot(&(ql * hl));
+                (hl, Innovation { y, s }, None)
+            }
+        }
+    }
+
     /// Gate, CUSUM and fault logic of one sensor's measurement vector (innovations `inn`,
     /// `k` of them, raw `value` for the frozen test); whether to fuse it.
     fn judge(&mut self, id: SensorId, t: f64, inn: &[Innovation], value: &[f64]) -> bool {
@@ -676,6 +817,12 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
     /// p̂ at time `t` (the nearest interval) with every correction made since applied to it,
     /// or None for a fix of the current interval.
     fn past(&self, t: f64, now: f64) -> Option<(f64, Vector3<f64>)> {
+        self.past_state(t, now).map(|(l, p, _)| (l, p))
+    }
+
+    /// p̂ and v̂ at time `t` (the nearest interval) with every correction made since carried
+    /// back to it, and the lag; None for a sample of the current interval.
+    fn past_state(&self, t: f64, now: f64) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
         let back = ((now - t) / self.dt).round();
         if back <= 0.0 || self.hist_len == 0 {
             return None;
@@ -687,14 +834,17 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         let h = &self.history[idx];
         // the corrections made after t_fix, carried back to t_fix through the motion:
         // δp(t_fix) = Σ δp_c − δv_c (t_c − t_fix) + ½ δa_c (t_c − t_fix)²
+        // δv(t_fix) = Σ δv_c − δa_c (t_c − t_fix)
         let mut p = Vector3::from(h.p);
+        let mut v = Vector3::from(h.v);
         for i in 0..3 {
             let now_sums = self.sums[i].add(&(self.pos[i].x - self.predicted[i]), now);
             let d = now_sums.minus(&h.sums[i]);
             let tf = h.t;
             p[i] += d.p - (d.vt - tf * d.v) + 0.5 * (d.att - 2.0 * tf * d.at + tf * tf * d.a);
+            v[i] += d.v - (d.at - tf * d.a);
         }
-        Some((now - h.t, p))
+        Some((now - h.t, p, v))
     }
 
     /// The measurement row and innovation of a fix `z` of NED axis `i` (noise variance `r`)
@@ -793,8 +943,9 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             }
         }
         if let Some(d) = m.dvl {
+            // rotated by the AHRS's attitude, whose heading bias the horizontal channels hold
             let th = self.theta();
-            let r = self.trig_of(&th).rzyx();
+            let r = self.trig_ahrs_of(&th).rzyx();
             let v_ned = r * d.value;
             // an attitude error δθ rotates the measured velocity by δv = −[v]× δθ: per NED
             // axis, Σ_k S_ik² P_θk with S = [v_ned]× (the AHRS's per-run bias is the b state)
@@ -802,14 +953,24 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             let sk = crate::kinematics::skew(&v_ned);
             let mut inn = [Innovation { y: 0.0, s: 1.0 }; 3];
             let mut rv = [0.0; 3];
+            let mut hv = [H_VELOCITY; 3];
+            let mut cov: [Option<Vector4<f64>>; 3] = [None; 3];
+            let past = self.past_state(d.t, t);
             for i in 0..3 {
                 let extra: f64 = (0..3).map(|k| sk[(i, k)] * sk[(i, k)] * var[k]).sum();
-                rv[i] = (d.std[i] * d.std[i]).max(R_FLOOR) + extra;
-                inn[i] = self.pos[i].innovation(&H_VELOCITY, v_ned[i], rv[i], false);
+                let (h, unmodelled) = self.dvl_row(i, &v_ned, &sk);
+                rv[i] = (d.std[i] * d.std[i]).max(R_FLOOR) + extra + unmodelled;
+                (hv[i], inn[i], cov[i]) = match &past {
+                    None => (h, self.pos[i].innovation(&h, v_ned[i], rv[i], false), None),
+                    Some((l, _, vp)) => self.delayed_dvl_row(i, *l, &h, v_ned[i] - vp[i], rv[i]),
+                };
             }
             if self.judge(SensorId::Dvl, t, &inn, d.value.as_slice()) {
                 for i in 0..3 {
-                    self.pos[i].update(&H_VELOCITY, &inn[i], rv[i]);
+                    match &cov[i] {
+                        Some(c) => self.pos[i].update_with_covariance(c, &inn[i]),
+                        None => self.pos[i].update(&hv[i], &inn[i], rv[i]),
+                    }
                 }
             }
         }
@@ -836,11 +997,12 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         self.history[self.hist_next] = Past {
             t,
             p: [self.pos[0].x[0], self.pos[1].x[0], self.pos[2].x[0]],
+            v: [self.pos[0].x[1], self.pos[1].x[1], self.pos[2].x[1]],
             sums: self.sums,
         };
         self.hist_next = (self.hist_next + 1) % cap;
         self.hist_len = (self.hist_len + 1).min(cap);
-        let th = self.theta();
+        let th = self.theta_true();
         let r = self.trig_of(&th).rzyx();
         self.write(t, &th, &r, out);
     }
@@ -861,6 +1023,9 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             out.nu[3 + i] = self.rate[i].x;
             out.eta_std[i] = self.pos[i].p[(0, 0)].sqrt();
             out.eta_std[3 + i] = self.att[i].p[(0, 0)].sqrt();
+            if i == 2 {
+                out.eta_std[5] = (self.att[2].p[(0, 0)] + self.heading_bias().1).sqrt();
+            }
             // diag(Rᵀ diag(var) R)
             let mut s = 0.0;
             for k in 0..3 {

@@ -68,6 +68,40 @@ impl<const S: usize> Kf<S> {
         }
     }
 
+    /// The innovation variance and the state–measurement covariance of a measurement
+    /// z = H x(t − L) + n (variance r) of the state L earlier, written as a measurement of the
+    /// current state through h = F_Lᵀ⁻¹ Hᵀ (F_L the transition over the lag): with no other
+    /// measurement fused during the lag, x(t) = F_L x(t − L) + w (Cov w = Q_L, the lag's
+    /// accumulated process noise), so Cov(x(t), z) = F_L P(t − L) Hᵀ = (P − Q_L) h and
+    /// S = hᵀ (P − Q_L) h + r (the exact update of a delayed measurement: Larsen et al. 1998;
+    /// Bar-Shalom 2002, the one-step-lag out-of-sequence update). Adding hᵀ Q_L h to r
+    /// instead counts the lag's noise twice. None when P − Q_L is not positive semi-definite
+    /// (a measurement fused during the lag made P smaller than the lag's noise): the exact
+    /// form does not apply.
+    #[inline]
+    pub fn delayed_covariance(
+        &self,
+        h: &SVector<f64, S>,
+        r: f64,
+        q_lag: &SMatrix<f64, S, S>,
+    ) -> Option<(f64, SVector<f64, S>)> {
+        let pm = self.p - q_lag;
+        // positive semi-definite up to rounding: Cholesky of pm + ε I
+        let eps = 1e-15 * (1.0 + self.p.trace());
+        (pm + SMatrix::<f64, S, S>::identity() * eps).cholesky()?;
+        let c = pm * h;
+        Some((h.dot(&c) + r, c))
+    }
+
+    /// Apply an innovation `inn` whose state–measurement covariance is `c` (from
+    /// [`Self::delayed_covariance`]): x += c y / S, P −= c cᵀ / S (symmetrised).
+    #[inline]
+    pub fn update_with_covariance(&mut self, c: &SVector<f64, S>, inn: &Innovation) {
+        self.x += c * (inn.y / inn.s);
+        self.p -= c * c.transpose() / inn.s;
+        self.p = (self.p + self.p.transpose()) * 0.5;
+    }
+
     /// Apply an innovation `inn` of h·x with noise variance r (Joseph form).
     #[inline]
     pub fn update(&mut self, h: &SVector<f64, S>, inn: &Innovation, r: f64) {
@@ -268,6 +302,58 @@ mod tests {
             assert!((kf.p[(0, 1)] - p01).abs() < 1e-12 && (kf.p[(1, 0)] - p01).abs() < 1e-12);
             assert!((kf.p[(1, 1)] - p11).abs() < 1e-12);
         }
+    }
+
+    /// A measurement of the state L steps back, fused through `delayed_covariance`, equals
+    /// the stochastic-cloning filter written out by hand: the joint state [x(t), x(t − L)]
+    /// with covariance [[P_t, F_L P_f], [P_f F_Lᵀ, P_f]], measured through [0, H].
+    #[test]
+    fn the_delayed_update_equals_the_cloned_state_filter() {
+        let (dt, q, r) = (0.1f64, 0.04, 0.0025);
+        let f = Matrix2::new(1.0, dt, 0.0, 0.95);
+        let qm = Matrix2::new(dt.powi(3) / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * q;
+        let hh = Vector2::new(0.0, 1.0); // a velocity of the past
+        let pf = Matrix2::new(0.3, 0.05, 0.05, 0.2);
+        let xf = Vector2::new(1.0, 0.5);
+        for lag in 1..6usize {
+            // propagate over the lag without measurements
+            let (mut fl, mut ql) = (Matrix2::identity(), Matrix2::zeros());
+            for _ in 0..lag {
+                fl = f * fl;
+                ql = f * ql * f.transpose() + qm;
+            }
+            let pt = fl * pf * fl.transpose() + ql;
+            let xt = fl * xf;
+            let z = 0.9;
+            // by hand: the cloned state's gain on x(t) and its covariance
+            let cov_tz = fl * pf * hh;
+            let s = hh.dot(&(pf * hh)) + r;
+            let y = z - hh.dot(&xf);
+            let x_hand = xt + cov_tz * (y / s);
+            let p_hand = pt - cov_tz * cov_tz.transpose() / s;
+            // the channel: a measurement of x(t) through h = F_L⁻ᵀ Hᵀ
+            let h = fl.transpose().try_inverse().unwrap() * hh;
+            let mut kf = Kf2 { x: xt, p: pt };
+            let (s2, c) = kf.delayed_covariance(&h, r, &ql).unwrap();
+            assert!((s2 - s).abs() < 1e-12, "lag {lag}: S {s2} against {s}");
+            // the same innovation: h·x(t) = H x(t − L)
+            assert!((h.dot(&xt) - hh.dot(&xf)).abs() < 1e-12);
+            kf.update_with_covariance(&c, &Innovation { y, s: s2 });
+            assert!((kf.x - x_hand).norm() < 1e-12, "lag {lag}");
+            assert!((kf.p - p_hand).norm() < 1e-12, "lag {lag}");
+            // counting the lag's noise in r instead: a different (larger) S
+            let s_add = kf_sum(&pt, &h) + r + h.dot(&(ql * h));
+            assert!(s_add > s + 1e-6);
+        }
+        // P − Q_L not positive: refused
+        let kf = Kf2::new(Vector2::zeros(), Vector2::new(1e-4, 1e-4));
+        assert!(kf
+            .delayed_covariance(&hh, r, &Matrix2::new(1e-3, 0.0, 0.0, 1e-3))
+            .is_none());
+    }
+
+    fn kf_sum(p: &Matrix2<f64>, h: &Vector2<f64>) -> f64 {
+        h.dot(&(p * h))
     }
 
     /// The scalar channel converges to the closed-form steady state of the random walk

@@ -379,3 +379,112 @@ fn the_attitude_integrates_a_slow_gyro_by_the_trapezoid() {
 fn the_gyro_bias_floor_is_pinned() {
     assert_eq!(super::filter::GYRO_BIAS_VAR_FLOOR, 1e-8);
 }
+
+/// Run `k` on the trajectory `state` (from its value at 0) and return the estimates.
+fn run_on(
+    k: &SensorKitConfig,
+    seed: u64,
+    t_end: f64,
+    state: &dyn Fn(f64) -> PlantState<6>,
+) -> Vec<NavEstimate<6>> {
+    let mut sensing = SensorKit::new(k, &[], DT, seed).unwrap();
+    let v = Fossen6::new(Fossen6Params::odin()).unwrap();
+    let mut f = NavFilter::new(k, v, DT);
+    let x0 = state(0.0);
+    f.reset(&x0.eta, &x0.nu, seed);
+    let mut m = crate::sensing::Measurements::<6>::default();
+    let mut out = NavEstimate::<6>::default();
+    let mut est = Vec::new();
+    for i in 0..(t_end / DT).round() as usize {
+        let t = i as f64 * DT;
+        sensing.sense(t, &state(t), &mut m);
+        f.update(t, &m, &SVector::zeros(), &mut out);
+        est.push(out);
+    }
+    est
+}
+
+/// The AHRS's per-run heading bias (0.1 rad, the BlueROV2 Heavy's) is estimated from the
+/// drift of the integrated DVL velocity against the USBL's fixes and taken out of ψ̂. On a
+/// straight line at horizontal speed |v| that drift is a slope fitted to the fixes
+/// (f = 1 Hz, σ_u = 0.3 m) over T: σ_ψ = √(12 σ_u² / (f T³)) / |v| (the least-squares slope
+/// with an intercept), 0.0042 rad at T = 60 s, |v| = 0.51 m/s. The filter's own heading σ
+/// at 60 s equals that closed form within 25 %, its actual errors over 40 runs are
+/// consistent with it (NEES/dof inside the 99.9 % bounds), and they are a tenth of the bias.
+#[test]
+fn the_heading_bias_is_estimated_from_the_usbl_against_the_dvl() {
+    let mut k = kit();
+    k.ahrs.as_mut().unwrap().heading_bias = 0.1;
+    let x = truth(60.0 - DT);
+    let speed = (x.nu[0].powi(2) + x.nu[1].powi(2)).sqrt();
+    let (su, f, t) = (0.3f64, 1.0f64, 60.0f64);
+    let closed = (12.0 * su * su / (f * t.powi(3))).sqrt() / speed;
+    let (mut nees, mut sq) = (0.0, 0.0);
+    let runs = 40;
+    for seed in 0..runs {
+        let est = run_on(&k, 4000 + seed, 60.0, &truth);
+        let e = est.last().unwrap();
+        let d = crate::guidance::ssa(e.eta[5] - x.eta[5]);
+        let s = e.eta_std[5];
+        assert!(
+            (s / closed - 1.0).abs() < 0.25,
+            "heading σ {s} against the closed form {closed}"
+        );
+        nees += (d / s).powi(2);
+        sq += d * d;
+    }
+    let n = runs as f64;
+    let z = 3.29 * (2.0 / n).sqrt();
+    assert!(
+        (1.0 - z..=1.0 + z).contains(&(nees / n)),
+        "heading NEES/dof {}",
+        nees / n
+    );
+    let rms = (sq / n).sqrt();
+    assert!(rms < 0.01, "heading error RMS {rms} with a 0.1 rad bias");
+}
+
+/// A DVL sample delivered late is compared with the velocity estimate at its time of
+/// validity. Under a constant acceleration a = 0.02 m/s² and a 0.2 s latency, fusing it as
+/// the current velocity would leave v̂ behind by a L = 4 mm/s (measured so: −4.1 mm/s mean,
+/// 8.4 mm/s RMS); the filter's mean velocity error over 10 runs is below a quarter of that
+/// (−0.56 mm/s), and its RMS within 1.5 times that of the same kit with no latency (9.6
+/// against 7.3 mm/s: the sample is older).
+#[test]
+fn late_dvl_samples_are_compared_at_their_time_of_validity() {
+    let a = 0.02;
+    let state = |t: f64| {
+        let mut x = truth(t);
+        let psi = x.eta[5];
+        x.nu[0] = 0.5 + a * t;
+        let (s, c) = psi.sin_cos();
+        x.eta[0] += c * 0.5 * a * t * t;
+        x.eta[1] += s * 0.5 * a * t * t;
+        x
+    };
+    let mut k = kit();
+    // room in the acceleration state for a: its stationary σ, q_j √(τ/2) = 0.079 m/s²
+    k.navigation.jerk_noise = 0.05;
+    k.navigation.accel_noise = 0.01;
+    let err = |k: &SensorKitConfig| {
+        let (mut mean, mut sq, mut n) = (0.0, 0.0, 0.0);
+        for seed in 0..10 {
+            let est = run_on(k, 500 + seed, 40.0, &state);
+            for (step, e) in est.iter().enumerate().skip(1000) {
+                let d = e.nu[0] - state(step as f64 * DT).nu[0];
+
+                mean += d;
+                sq += d * d;
+                n += 1.0;
+            }
+        }
+        (mean / n, (sq / n).sqrt())
+    };
+    let (mean0, rms0) = err(&k);
+    k.dvl.as_mut().unwrap().latency = 0.2;
+    let (mean, rms) = err(&k);
+    eprintln!("prompt {mean0} {rms0} late {mean} {rms}");
+    assert!(mean.abs() < 0.25 * a * 0.2, "mean velocity error {mean}");
+    assert!(rms < 1.5 * rms0, "RMS {rms} late against {rms0} prompt");
+    assert!(mean0.abs() < 0.25 * a * 0.2, "{mean0}");
+}
