@@ -22,9 +22,9 @@
 //!   (v + b, at the sample's time of validity), the depth, USBL and GNSS fixes (p).
 //!
 //! The cross-covariances between channels are neglected; the attitude estimate's own error is
-//! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). Sensing and this filter cost 7.2 k instructions
-//! per control step (callgrind, `ellipse-case2` with `robust()`: 29.9 k → 37.1 k with the ODIN
-//! kit; docs/performance.md); a full 16-state EKF's F P Fᵀ alone is 2 · 16³ ≈ 8 k
+//! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). Sensing and this filter cost 9.7 k instructions
+//! per control step (callgrind, `ellipse-case2` with `robust()`: 30.1 k → 39.8 k with the ODIN
+//! kit; docs/sensors.md, "Cost"); a full 16-state EKF's F P Fᵀ alone is 2 · 16³ ≈ 8 k
 //! multiply-adds. The tests check the
 //! consistency the decoupling keeps (NEES and NIS inside their χ² bounds over a Monte Carlo,
 //! `navigation::tests`).
