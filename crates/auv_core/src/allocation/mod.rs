@@ -431,15 +431,7 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
         // inverse while B_eff has full rank. λ = RANK_RIDGE × the largest diagonal of
         // B_eff W B_effᵀ bounds the gain (≤ 1/(2√λ)) in directions the remaining thrusters can
         // barely act in: with λ = 1e-9 absolute, an unattainable demand became 1e6 N commands
-        // B_eff diag(ê), column by column (a diagonal product: no M×M matrix)
-        let bw = SMatrix::<f64, N, M>::from_fn(|i, j| self.b_eff[(i, j)] * eff[j]);
-        let g0 = bw * self.b_eff.transpose();
-        let lam = RANK_RIDGE * g0.diagonal().max().max(1e-300);
-        let g = g0 + SMatrix::<f64, N, N>::identity() * lam;
-        self.pinv_eff = match g.try_inverse() {
-            Some(gi) => bw.transpose() * gi,
-            None => SMatrix::zeros(),
-        };
+        self.pinv_eff = wls::weighted_pinv(&self.b_eff, &eff, RANK_RIDGE);
         self.wls.set_b(&self.b_eff, &eff);
         if self.excitation.iter().any(|e| *e > 0.0) {
             let mut p = SMatrix::<f64, M, M>::identity() - self.pinv_eff * self.b_eff;

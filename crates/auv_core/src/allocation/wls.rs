@@ -14,7 +14,7 @@
 //! minimum. Warm start: the previous solution and working set, which between control steps
 //! usually are already optimal (one iteration).
 
-use nalgebra::{Cholesky, Const, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 
 /// Penalty factor on the thrust of a lost thruster: drives its command to zero.
 const LOST_PENALTY: f64 = 1e6;
@@ -25,6 +25,84 @@ fn mask<const M: usize>(ws: &[i8; M]) -> u64 {
     ws.iter()
         .enumerate()
         .fold(0u64, |m, (i, w)| if *w != 0 { m | (1 << i) } else { m })
+}
+
+/// The lower Cholesky factor L (H = L Lᵀ) of a symmetric positive definite matrix, by
+/// nalgebra's `Cholesky::new` operation for operation: column j updated by an axpy with each
+/// earlier column k (L_ij ← (−L_jk) L_ik + L_ij for i ≥ j), then its diagonal's square root and
+/// the division of the entries below it; None where nalgebra gives None (a diagonal that is
+/// zero, negative or NaN). The same bits, without the generic views. Only the lower triangle
+/// is the factor (the upper one keeps H's entries, as nalgebra's).
+#[inline]
+fn cholesky<const M: usize>(mut a: SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
+    let m = a.as_mut_slice();
+    for j in 0..M {
+        // column j (rows j..) and the earlier columns, as contiguous slices
+        let (left, right) = m.split_at_mut(j * M);
+        let col_j = &mut right[j..M];
+        for k in 0..j {
+            let col_k = &left[k * M + j..k * M + M];
+            let f = -col_k[0];
+            axpy(col_j, f, col_k);
+        }
+        let d = col_j[0];
+        if d == 0.0 || !(d >= 0.0) {
+            return None;
+        }
+        let s = d.sqrt();
+        col_j[0] = s;
+        for x in &mut col_j[1..] {
+            *x /= s;
+        }
+    }
+    Some(a)
+}
+
+/// y ← a x + y entrywise, as nalgebra's axpy computes it ((a x_i)·1 + 1·y_i: the same bits).
+#[inline(always)]
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi = a * xi + *yi;
+    }
+}
+
+/// x with L Lᵀ x = `b` for the factor of [`cholesky`], by nalgebra's `Cholesky::solve`
+/// operation for operation: forward substitution by axpy (b_k ← (−c) L_ki + b_k), then back
+/// substitution with nalgebra's dot product (eight accumulators over each run of eight, then
+/// the rest in order, from +0).
+#[inline]
+fn cholesky_solve<const M: usize>(l: &SMatrix<f64, M, M>, b: &SVector<f64, M>) -> SVector<f64, M> {
+    let mut x = *b;
+    let l = l.as_slice();
+    let xs = x.as_mut_slice();
+    for i in 0..M {
+        let c = xs[i] / l[i * M + i];
+        xs[i] = c;
+        axpy(&mut xs[i + 1..M], -c, &l[i * M + i + 1..i * M + M]);
+    }
+    for i in (0..M).rev() {
+        let col = &l[i * M + i + 1..i * M + M];
+        let rest = &xs[i + 1..M];
+        let len = M - i - 1;
+        let mut acc = [0.0f64; 8];
+        let mut res = 0.0f64;
+        let mut r = 0;
+        while len - r >= 8 {
+            for (q, a) in acc.iter_mut().enumerate() {
+                *a += col[r + q] * rest[r + q];
+            }
+            r += 8;
+        }
+        res += acc[0] + acc[4];
+        res += acc[1] + acc[5];
+        res += acc[2] + acc[6];
+        res += acc[3] + acc[7];
+        for k in r..len {
+            res += col[k] * rest[k];
+        }
+        xs[i] = (xs[i] - res) / l[i * M + i];
+    }
+    x
 }
 
 /// The minimum of ½ uᵀHu − cᵀu with the variables of the working set `ws` (≠ 0) held at their
@@ -38,7 +116,7 @@ fn equality_optimum<const M: usize>(
     c: &SVector<f64, M>,
     ws: &[i8; M],
     u: &SVector<f64, M>,
-    cache: &mut Option<(u64, Cholesky<f64, Const<M>>)>,
+    cache: &mut Option<(u64, SMatrix<f64, M, M>)>,
 ) -> Option<SVector<f64, M>> {
     let bound = mask(ws);
     let mut rhs = *c;
@@ -63,9 +141,154 @@ fn equality_optimum<const M: usize>(
                 hm[(i, i)] = 1.0;
             }
         }
-        *cache = Some((bound, hm.cholesky()?));
+        *cache = Some((bound, cholesky(hm)?));
     }
-    cache.as_ref().map(|(_, ch)| ch.solve(&rhs))
+    cache.as_ref().map(|(_, l)| cholesky_solve(l, &rhs))
+}
+
+/// max |x_i| of a slice of finite numbers: the value nalgebra's `abs().max()` and a fold
+/// with `f64::max` give (the maximum does not depend on the order; for finite entries
+/// `if a > m { a } else { m }` is `f64::max`, without its NaN handling).
+#[inline]
+fn abs_max(x: &[f64]) -> f64 {
+    x[1..]
+        .iter()
+        .fold(x[0].abs(), |m, v| if v.abs() > m { v.abs() } else { m })
+}
+
+/// A⁻¹ by nalgebra's `try_inverse` operation for operation: for N ≥ 5 its LU inversion
+/// (`lu::try_invert_to`: partial pivoting on the first largest |entry| of the column, the
+/// column below the pivot multiplied by 1/pivot, the rows below updated by axpy, the same row
+/// swaps on the identity; then the unit lower and the upper triangular solves column by column,
+/// by axpy), below 5 nalgebra's own closed forms. None where nalgebra gives None (a zero pivot).
+/// The same bits, without the generic views.
+#[inline]
+fn try_inverse<const N: usize>(a: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
+    if N < 5 {
+        return a.try_inverse();
+    }
+    let mut m = *a;
+    let mut out = SMatrix::<f64, N, N>::identity();
+    for i in 0..N {
+        let mut piv = i;
+        let mut top = m[(i, i)].abs();
+        for r in i + 1..N {
+            let v = m[(r, i)].abs();
+            if v > top {
+                top = v;
+                piv = r;
+            }
+        }
+        let diag = m[(piv, i)];
+        if diag == 0.0 {
+            return None;
+        }
+        if piv != i {
+            out.swap_rows(i, piv);
+            for c in 0..i {
+                m.swap((i, c), (piv, c));
+            }
+            m.swap((i, i), (piv, i));
+        }
+        let inv = 1.0 / diag;
+        for r in i + 1..N {
+            m[(r, i)] *= inv;
+        }
+        for c in i + 1..N {
+            if piv != i {
+                m.swap((i, c), (piv, c));
+            }
+            let f = -m[(i, c)];
+            for r in i + 1..N {
+                m[(r, c)] = f * m[(r, i)] + m[(r, c)];
+            }
+        }
+    }
+    for k in 0..N {
+        // unit lower triangle (nalgebra divides by the unit diagonal: exact)
+        for i in 0..N - 1 {
+            let c = out[(i, k)] / 1.0;
+            for r in i + 1..N {
+                out[(r, k)] = (-c) * m[(r, i)] + out[(r, k)];
+            }
+        }
+    }
+    for k in 0..N {
+        for i in (0..N).rev() {
+            let d = m[(i, i)];
+            if d == 0.0 {
+                return None;
+            }
+            let c = out[(i, k)] / d;
+            out[(i, k)] = c;
+            for r in 0..i {
+                out[(r, k)] = (-c) * m[(r, i)] + out[(r, k)];
+            }
+        }
+    }
+    Some(out)
+}
+
+/// W B_effᵀ (B_eff W B_effᵀ + λI)⁻¹ with W = diag(`eff`) and λ = `ridge` × the largest
+/// diagonal of B_eff W B_effᵀ (at least 1e-300); zero if that matrix cannot be inverted. The
+/// products are written out with nalgebra's operations in nalgebra's order (a product's column
+/// accumulated over the inner index in ascending order from its first term; the identity's
+/// zeros added), so the bits are those of `bw * b_eff.transpose()`, `g0 + I λ` and
+/// `bw.transpose() * g⁻¹`, without the transposed copies and the generic product.
+#[inline]
+pub fn weighted_pinv<const N: usize, const M: usize>(
+    b_eff: &SMatrix<f64, N, M>,
+    eff: &SVector<f64, M>,
+    ridge: f64,
+) -> SMatrix<f64, M, N> {
+    // B_eff diag(ê) (a diagonal product: no M×M matrix), and its transpose
+    let mut bw = SMatrix::<f64, N, M>::zeros();
+    let mut bt = SMatrix::<f64, M, N>::zeros();
+    for j in 0..M {
+        for i in 0..N {
+            let x = b_eff[(i, j)] * eff[j];
+            bw[(i, j)] = x;
+            bt[(j, i)] = x;
+        }
+    }
+    // column k of G0 = Σ_j bw_·j B_eff,kj
+    let mut g = SMatrix::<f64, N, N>::zeros();
+    for k in 0..N {
+        let b0 = b_eff[(k, 0)];
+        for i in 0..N {
+            g[(i, k)] = bw[(i, 0)] * b0;
+        }
+        for j in 1..M {
+            let bkj = b_eff[(k, j)];
+            for i in 0..N {
+                g[(i, k)] += bw[(i, j)] * bkj;
+            }
+        }
+    }
+    let lam = ridge * g.diagonal().max().max(1e-300);
+    for k in 0..N {
+        for i in 0..N {
+            g[(i, k)] += if i == k { lam } else { 0.0 * lam };
+        }
+    }
+    let Some(gi) = try_inverse(&g) else {
+        return SMatrix::zeros();
+    };
+    // column k of bwᵀ G⁻¹ = Σ_l (bwᵀ)_·l G⁻¹_lk
+    let mut p = SMatrix::<f64, M, N>::zeros();
+    for k in 0..N {
+        let g0 = gi[(0, k)];
+        for j in 0..M {
+            p[(j, k)] = bt[(j, 0)] * g0;
+        }
+        for l in 1..N {
+            let glk = gi[(l, k)];
+            for j in 0..M {
+                p[(j, k)] += bt[(j, l)] * glk;
+            }
+        }
+    }
+    p
 }
 
 /// Solver state: the problem matrices (rebuilt when B_eff changes) and the warm start.
@@ -79,7 +302,7 @@ pub struct Wls<const N: usize, const M: usize> {
     /// max |H_ij| (the multipliers' tolerance), computed with H.
     h_abs_max: f64,
     /// The Cholesky factor of the last working set's reduced H (see `equality_optimum`).
-    factor: Option<(u64, Cholesky<f64, Const<M>>)>,
+    factor: Option<(u64, SMatrix<f64, M, M>)>,
     bt_wv2: SMatrix<f64, M, N>,
     /// Working set: −1 at the lower bound, +1 at the upper, 0 free.
     ws: [i8; M],
@@ -103,17 +326,35 @@ impl<const N: usize, const M: usize> Wls<N, M> {
         }
     }
 
-    /// Set B (= B_eff); thrusters with effectiveness 0 get a large thrust penalty.
+    /// Set B (= B_eff); thrusters with effectiveness 0 get a large thrust penalty. The product
+    /// H = (Bᵀ W_v²) B is written out in nalgebra's order (column k of H accumulated over i
+    /// in ascending order from its first term, H_jk = Σ_i (Bᵀ W_v²)_ji B_ik), so the bits are
+    /// those of `bt_wv2 * b`, in loops over contiguous columns the compiler can vectorise.
     pub fn set_b(&mut self, b: &SMatrix<f64, N, M>, eff: &SVector<f64, M>) {
-        self.bt_wv2 = SMatrix::from_fn(|j, i| b[(i, j)] * self.wv2[i]);
-        let mut h = self.bt_wv2 * b;
+        for i in 0..N {
+            for j in 0..M {
+                self.bt_wv2[(j, i)] = b[(i, j)] * self.wv2[i];
+            }
+        }
+        let bt = &self.bt_wv2;
+        let h = &mut self.h;
+        for k in 0..M {
+            let b0 = b[(0, k)];
+            for j in 0..M {
+                h[(j, k)] = bt[(j, 0)] * b0;
+            }
+            for i in 1..N {
+                let bik = b[(i, k)];
+                for j in 0..M {
+                    h[(j, k)] += bt[(j, i)] * bik;
+                }
+            }
+        }
         for j in 0..M {
             let pen = if eff[j] == 0.0 { LOST_PENALTY } else { 1.0 };
             h[(j, j)] += self.eps * self.wu2[j] * pen;
         }
-        self.h = h;
-        // max |H_ij| as nalgebra's `abs().max()` folds it (f64::max from the first entry)
-        self.h_abs_max = h.iter().skip(1).fold(h[0].abs(), |m, x| m.max(x.abs()));
+        self.h_abs_max = abs_max(h.as_slice());
         self.factor = None;
     }
 
@@ -277,6 +518,77 @@ mod tests {
         best.1
     }
 
+    /// [`cholesky`] and [`cholesky_solve`] are nalgebra's `Cholesky::new` and `solve` to the
+    /// bit (also where nalgebra's factorisation fails), for sizes below and above the eight
+    /// accumulators of nalgebra's dot product, on reduced matrices as the solver forms them.
+    #[test]
+    fn written_out_cholesky_gives_nalgebras_bits() {
+        fn check<const M: usize>(rng: &mut ChaCha8Rng) {
+            for case in 0..200 {
+                let a = SMatrix::<f64, M, M>::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                let mut h = a * a.transpose() + SMatrix::identity() * 1e-6;
+                if case % 3 == 0 {
+                    let i = rng.random_range(0..M);
+                    h.row_mut(i).fill(0.0);
+                    h.column_mut(i).fill(0.0);
+                    h[(i, i)] = 1.0;
+                }
+                if case % 17 == 0 {
+                    // not positive definite
+                    h[(M - 1, M - 1)] = -1.0;
+                }
+                let b = SVector::<f64, M>::from_fn(|_, _| rng.random_range(-5.0..5.0));
+                let mine = cholesky(h);
+                let theirs = nalgebra::Cholesky::new(h);
+                assert_eq!(mine.is_some(), theirs.is_some(), "case {case}");
+                if let (Some(l), Some(ch)) = (mine, theirs) {
+                    let want = ch.l();
+                    assert_eq!(l.lower_triangle().map(f64::to_bits), want.map(f64::to_bits));
+                    let x = cholesky_solve(&l, &b);
+                    assert_eq!(x.map(f64::to_bits), ch.solve(&b).map(f64::to_bits));
+                }
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        check::<6>(&mut rng);
+        check::<8>(&mut rng);
+        check::<12>(&mut rng);
+        check::<20>(&mut rng);
+    }
+
+    /// [`try_inverse`] is nalgebra's `try_inverse` to the bit (also where it fails), with and
+    /// without pivoting, for sizes of its LU form and of its closed forms.
+    #[test]
+    fn written_out_inverse_gives_nalgebras_bits() {
+        fn check<const N: usize>(rng: &mut ChaCha8Rng) {
+            for case in 0..300 {
+                let mut a = SMatrix::<f64, N, N>::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                if case % 2 == 0 {
+                    // symmetric positive definite, as the allocator's (mostly no pivoting)
+                    a = a * a.transpose() + SMatrix::identity() * 1e-7;
+                }
+                if case % 25 == 0 {
+                    a.column_mut(N / 2).fill(0.0); // singular: a zero pivot
+                }
+                if case % 7 == 0 {
+                    a[(0, 0)] = 0.0;
+                    a[(1, 1)] = -0.0;
+                }
+                let mine = try_inverse(&a);
+                let theirs = a.try_inverse();
+                assert_eq!(mine.is_some(), theirs.is_some(), "case {case}");
+                if let (Some(x), Some(y)) = (mine, theirs) {
+                    assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "case {case}");
+                }
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        check::<3>(&mut rng);
+        check::<5>(&mut rng);
+        check::<6>(&mut rng);
+        check::<9>(&mut rng);
+    }
+
     /// The factor kept from the previous step gives the same bits as factorising afresh, over
     /// sequences of steps whose working sets change and repeat.
     #[test]
@@ -306,6 +618,75 @@ mod tests {
             }
         }
         assert!(reused > 100, "the factor was reused {reused} times");
+    }
+
+    /// The written-out products of the rebuild (the solver's H and max |H|, the weighted
+    /// pseudo-inverse) are nalgebra's forms to the bit, over sequences in which the
+    /// effectiveness of some thrusters moves (exact zeros of both signs in B, lost thrusters
+    /// and a passive row included).
+    #[test]
+    fn written_out_products_give_the_same_bits() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let bits = |m: &SMatrix<f64, 8, 8>| m.map(f64::to_bits);
+        for case in 0..100 {
+            let mut b = SMatrix::<f64, 6, 8>::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            // zeros as in ODIN's B (vertical and horizontal thrusters) and a passive row
+            for j in 0..8 {
+                for i in 0..6 {
+                    if rng.random_range(0.0..1.0) < 0.3 {
+                        b[(i, j)] = if rng.random_range(0.0..1.0) < 0.5 {
+                            0.0
+                        } else {
+                            -0.0
+                        };
+                    }
+                }
+            }
+            if case % 4 == 0 {
+                b.row_mut(5).fill(0.0);
+            }
+            let wv = SVector::<f64, 6>::from_fn(|_, _| rng.random_range(0.001..0.1));
+            let mut inc = Wls::new(wv, SVector::repeat(0.005), 1e-9, 100);
+            let mut eff = SVector::<f64, 8>::repeat(1.0);
+            let mut b_eff = b;
+            inc.set_b(&b_eff, &eff);
+            for _ in 0..10 {
+                for j in 0..8 {
+                    if rng.random_range(0.0..1.0) < 0.3 {
+                        let e: f64 = rng.random_range(0.0..1.2);
+                        eff[j] = if e < 0.2 { 0.0 } else { e.min(1.0) };
+                        for i in 0..6 {
+                            b_eff[(i, j)] = b[(i, j)] * eff[j];
+                        }
+                    }
+                }
+                inc.set_b(&b_eff, &eff);
+                let mut full = Wls::new(wv, SVector::repeat(0.005), 1e-9, 100);
+                full.set_b(&b_eff, &eff);
+                // the full rebuild as it was written: nalgebra's product
+                let bt = SMatrix::<f64, 8, 6>::from_fn(|j, i| b_eff[(i, j)] * full.wv2[i]);
+                let mut h = bt * b_eff;
+                for j in 0..8 {
+                    let pen = if eff[j] == 0.0 { LOST_PENALTY } else { 1.0 };
+                    h[(j, j)] += full.eps * full.wu2[j] * pen;
+                }
+                assert_eq!(bits(&inc.h), bits(&h));
+                assert_eq!(bits(&full.h), bits(&h));
+                assert_eq!(inc.h_abs_max.to_bits(), h.abs().max().to_bits());
+                assert_eq!(inc.bt_wv2.map(f64::to_bits), bt.map(f64::to_bits));
+                // the weighted pseudo-inverse as nalgebra writes it
+                let bw = SMatrix::<f64, 6, 8>::from_fn(|i, j| b_eff[(i, j)] * eff[j]);
+                let g0 = bw * b_eff.transpose();
+                let lam = 1e-7 * g0.diagonal().max().max(1e-300);
+                let g = g0 + SMatrix::<f64, 6, 6>::identity() * lam;
+                let want = match g.try_inverse() {
+                    Some(gi) => bw.transpose() * gi,
+                    None => SMatrix::zeros(),
+                };
+                let got = weighted_pinv(&b_eff, &eff, 1e-7);
+                assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits));
+            }
+        }
     }
 
     #[test]
