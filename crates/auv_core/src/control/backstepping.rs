@@ -177,11 +177,69 @@ pub struct Backstepping<const N: usize, const M: usize, V: Vehicle<N>> {
     pub rho_hat: [SVector<f64, N>; 4],
     /// M̂⁻¹ B, computed once (Eq. 24).
     minv_b: SMatrix<f64, N, M>,
+    /// |B| entrywise, computed once (φ of AppliedBound).
+    b_abs: SMatrix<f64, N, M>,
     started: bool,
     /// Where η_R starts (guidance).
     start: ReferenceStart,
     /// z1, z2 through the tube's soft clamp (guidance).
     tube: bool,
+}
+
+/// A x for an N×N matrix A given by its entries `a(i, k)`, with the bits of nalgebra's dense
+/// product `A * x` (column by column from the first: y = ((A₀ x₀ + A₁ x₁) + …) + A₅ x₅). For
+/// N = 6, A must be block diagonal with off-diagonal 3×3 blocks of +0 (J and J⁻¹ of Eq. 1,
+/// their transposes and |·|), and those blocks' products are not formed: in the dense sum a
+/// row of the upper block adds (+0)·x₃, (+0)·x₄, (+0)·x₅ after its three terms s, and
+/// ((s + t₃) + t₄) + t₅ = s + ((t₃ + t₄) + t₅) for t_k ∈ {+0, −0, NaN}, so the zeros' sum is
+/// formed once per product; a row of the lower block starts from (+0)·x₀ + (+0)·x₁ + (+0)·x₂,
+/// also formed once. Same bits for every x (signed zeros and non-finite entries included):
+/// 24 multiplications and 22 additions instead of 36 and 30.
+#[inline(always)]
+fn block_mul<const N: usize>(
+    a: impl Fn(usize, usize) -> f64,
+    x: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    let mut y = SVector::<f64, N>::zeros();
+    if N != 6 {
+        for i in 0..N {
+            let mut s = a(i, 0) * x[0];
+            for k in 1..N {
+                s += a(i, k) * x[k];
+            }
+            y[i] = s;
+        }
+        return y;
+    }
+    let t: [f64; 6] = std::array::from_fn(|k| 0.0 * x[k]);
+    let hi = (t[3] + t[4]) + t[5];
+    let lo = (t[0] + t[1]) + t[2];
+    for i in 0..3 {
+        y[i] = ((a(i, 0) * x[0] + a(i, 1) * x[1]) + a(i, 2) * x[2]) + hi;
+    }
+    for i in 3..6 {
+        y[i] = ((lo + a(i, 3) * x[3]) + a(i, 4) * x[4]) + a(i, 5) * x[5];
+    }
+    y
+}
+
+/// J x for J (or J⁻¹) of Eq. 1 ([`block_mul`]: nalgebra's bits).
+#[inline(always)]
+fn jmul<const N: usize>(j: &SMatrix<f64, N, N>, x: &SVector<f64, N>) -> SVector<f64, N> {
+    debug_assert!(is_block_diagonal(j));
+    block_mul(|i, k| j[(i, k)], x)
+}
+
+/// Jᵀ x for J (or J⁻¹) of Eq. 1 ([`block_mul`]: the bits of `j.transpose() * x`).
+#[inline(always)]
+fn jtmul<const N: usize>(j: &SMatrix<f64, N, N>, x: &SVector<f64, N>) -> SVector<f64, N> {
+    debug_assert!(is_block_diagonal(j));
+    block_mul(|i, k| j[(k, i)], x)
+}
+
+/// Whether the off-diagonal 3×3 blocks of a 6×6 matrix are +0 (any other size: true).
+fn is_block_diagonal<const N: usize>(j: &SMatrix<f64, N, N>) -> bool {
+    N != 6 || (0..3).all(|i| (3..6).all(|k| j[(i, k)].to_bits() == 0 && j[(k, i)].to_bits() == 0))
 }
 
 /// Per-step quantities the law is evaluated with (twice when Eq. 24 is on).
@@ -232,6 +290,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
             reference: ReferenceModel::new(settings.omega_n, settings.xi, SVector::zeros()),
             rho_hat: [SVector::zeros(); 4],
             minv_b,
+            b_abs: thrusters.b.abs(),
             started: false,
             start: ReferenceStart::Desired,
             tube: false,
@@ -274,16 +333,16 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
         let r = &self.rho_hat;
         let bound =
             (r[0] + r[1] * eta_dot_norm + r[2] * (eta_dot_norm * eta_dot_norm)).component_mul(s2);
-        let w1 = m_hat * (j_inv * bound);
+        let w1 = m_hat * jmul(j_inv, &bound);
         let u1 = -(b_pinv * w1);
         // Eq. 19c (Literal: scaled by φ of the α̇ it is evaluated with, in `law`)
         let (u2, w2) = match self.settings.fault_compensation {
             FaultCompensation::Literal => {
-                let w = j.transpose() * r[3].component_mul(s2);
+                let w = jtmul(j, &r[3].component_mul(s2));
                 (-(b_pinv * w), w)
             }
             FaultCompensation::AppliedBound => {
-                let w = j.transpose() * r[3].component_mul(&tm.phi_eta).component_mul(&tm.psi);
+                let w = jtmul(j, &r[3].component_mul(&tm.phi_eta).component_mul(&tm.psi));
                 (-(b_pinv * w), w)
             }
             FaultCompensation::Off => (SVector::zeros(), SVector::zeros()),
@@ -302,8 +361,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
         // a = α̇ − (g2 + 1) P1(z2) sgn(z2)
         let a = alpha_dot - tm.p1z2.component_mul(s2) * (st.g2 + 1.0);
         // τ_b = J^T [·] of Eq. 19a (body frame)
-        let tau_b = m_hat * (j_inv * (a - tm.j_dot_nu)) + tm.n_hat;
-        let w = j_inv.transpose() * tau_b;
+        let tau_b = m_hat * jmul(j_inv, &(a - tm.j_dot_nu)) + tm.n_hat;
+        let w = jtmul(j_inv, &tau_b);
         let phi = w.norm();
         let u0 = b_pinv * tau_b;
         let (u2, w2) = match st.fault_compensation {
@@ -346,11 +405,11 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         }
         let (j, j_inv, j_dot_nu, n_hat) = self.nominal.J_all_forces(eta, nu)?;
         if first && self.start == ReferenceStart::Measured {
-            self.reference.restart(*eta, j * nu);
+            self.reference.restart(*eta, jmul(&j, nu));
         }
         let st = &self.settings;
         let (k, g1) = (st.k, st.g1);
-        let eta_dot = j * nu;
+        let eta_dot = jmul(&j, nu);
         let eta_dot_norm = eta_dot.norm();
         let eta_r = self.reference.eta_r;
         let eta_r_dot = self.reference.eta_r_dot;
@@ -415,11 +474,13 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             }
         }
         let phi_eta = if st.fault_compensation == FaultCompensation::AppliedBound {
-            let b = &self.thrusters.b;
+            let b_abs = &self.b_abs;
+            let u_abs = u_prev.abs();
             let phi_b = SVector::<f64, N>::from_fn(|i, _| {
-                (0..M).map(|jj| b[(i, jj)].abs() * u_prev[jj].abs()).sum()
+                (0..M).map(|jj| b_abs[(i, jj)] * u_abs[jj]).sum()
             });
-            j_inv.transpose().abs() * phi_b
+            // |J⁻ᵀ| φ_b
+            block_mul(|i, k| j_inv[(k, i)].abs(), &phi_b)
         } else {
             SVector::zeros()
         };
@@ -450,7 +511,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             let degraded = lost.iter().any(|x| *x != 0.0);
             let (law_final, eta_d_adj) = if st.adjust {
                 // Eq. 24: η'_d = η_d + (ω_n² J^T M̂_η)⁻¹ B u*(δ(u*) − 1) = η_d + J M̂⁻¹ B (clip(u*) − u*) / ω_n²
-                let shift_acc = j * (self.minv_b * (u_clip - u_star));
+                let shift_acc = jmul(&j, &(self.minv_b * (u_clip - u_star)));
                 let eta_d_adj = eta_d + shift_acc / wn2;
                 alpha_dot += shift_acc;
                 let law = self.law(&(fz + eta_r_ddot + shift_acc), &terms, &bounds);
@@ -471,7 +532,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             // the law with the shifted α̇ would demand exactly the delivered wrench)
             let al = alloc.allocate(&law_star.tau, &lo, &hi);
             let eta_d_adj = if st.adjust {
-                let shift_acc = j * (self.nominal.mass_inv() * (-al.unattainable));
+                let shift_acc = jmul(&j, &(self.nominal.mass_inv() * (-al.unattainable)));
                 alpha_dot += shift_acc;
                 eta_d + shift_acc / wn2
             } else {
@@ -522,12 +583,15 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         match st.fault_compensation {
             FaultCompensation::Literal => {
                 // Γ3 M̂_η⁻¹ (kP2 + P1) φ with M̂_η⁻¹ = J M̂⁻¹ J^T
-                let minv_eta_g = j * (self.nominal.mass_inv() * (j.transpose() * g));
+                let minv_eta_g = jmul(&j, &(self.nominal.mass_inv() * jtmul(&j, &g)));
                 self.rho_hat[3] += gm[3].component_mul(&minv_eta_g) * (dt * phi_final);
             }
             FaultCompensation::AppliedBound => {
                 // only the diagonal of M̂_η⁻¹ = J M̂⁻¹ J^T is needed: (J M̂⁻¹ J^T)_ii = J_i· M̂⁻¹ J_i·^T
-                let jm = j * self.nominal.mass_inv();
+                let minv = self.nominal.mass_inv();
+                let jm = SMatrix::<f64, N, N>::from_columns(&std::array::from_fn::<_, N, _>(|k| {
+                    jmul(&j, &minv.column(k).into_owned())
+                }));
                 for i in 0..N {
                     let m_eta_inv_ii = jm.row(i).dot(&j.row(i));
                     let drive = g_adapt[i] * phi_eta[i] * m_eta_inv_ii;
@@ -556,6 +620,83 @@ mod tests {
     use crate::actuation::thrusters::{beaver2_b, odin_b, ThrusterLimits};
     use crate::allocation::AllocationConfig;
     use crate::vehicle::{Fossen6, Yaw1};
+
+    /// The law's block products of J and J⁻¹ ([`block_mul`]) give the bits of nalgebra's
+    /// dense products, J x, Jᵀ x, |J⁻ᵀ| x and J M̂⁻¹, for random attitudes and vectors, with
+    /// signed zeros, infinities and NaN among the entries, and for the level attitude (exact
+    /// zeros in J).
+    #[test]
+    fn block_products_give_the_dense_products_bits() {
+        let v = Fossen6::odin();
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let same = |a: &SVector<f64, 6>, b: &SVector<f64, 6>| {
+            (0..6).all(|i| a[i].to_bits() == b[i].to_bits() || (a[i].is_nan() && b[i].is_nan()))
+        };
+        let specials = [
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1e-300,
+            -2.5,
+        ];
+        for case in 0..2000 {
+            let eta = if case % 10 == 0 {
+                SVector::<f64, 6>::zeros()
+            } else {
+                SVector::<f64, 6>::from_fn(|i, _| {
+                    if i < 3 {
+                        rnd(-5.0, 5.0)
+                    } else {
+                        rnd(-1.2, 1.2)
+                    }
+                })
+            };
+            let nu = SVector::<f64, 6>::from_fn(|_, _| rnd(-1.0, 1.0));
+            let (j, j_inv, _, _) = v.J_all_forces(&eta, &nu).unwrap();
+            assert!(is_block_diagonal(&j) && is_block_diagonal(&j_inv));
+            let mut x = SVector::<f64, 6>::from_fn(|_, _| rnd(-3.0, 3.0));
+            if case % 2 == 1 {
+                for xi in x.iter_mut() {
+                    if rnd(0.0, 1.0) < 0.4 {
+                        *xi = specials
+                            [(rnd(0.0, 1.0) * specials.len() as f64) as usize % specials.len()];
+                    }
+                }
+            }
+            for m in [&j, &j_inv] {
+                assert!(same(&jmul(m, &x), &(m * x)), "{case}: J x {x}");
+                assert!(
+                    same(&jtmul(m, &x), &(m.transpose() * x)),
+                    "{case}: Jᵀ x {x}"
+                );
+                let abs_t = block_mul(|i, k| m[(k, i)].abs(), &x);
+                assert!(
+                    same(&abs_t, &(m.transpose().abs() * x)),
+                    "{case}: |Jᵀ| x {x}"
+                );
+            }
+            let minv = v.mass_inv();
+            for k in 0..6 {
+                let col = jmul(&j, &minv.column(k).into_owned());
+                assert!(
+                    same(&col, &(j * minv).column(k).into_owned()),
+                    "{case}: J M⁻¹"
+                );
+            }
+        }
+        // another size: the dense product itself
+        let a = SMatrix::<f64, 1, 1>::new(-0.7);
+        let x = SVector::<f64, 1>::new(-0.0);
+        assert_eq!(jmul(&a, &x)[0].to_bits(), (a * x)[0].to_bits());
+    }
 
     /// P_n(z) of Eq. 3, typed again: e^{k(|z|−ε)} (|z|−ε)ⁿ / n! outside the region, 0 inside.
     fn p(n: i32, z: f64, eps: f64, k: f64) -> f64 {
