@@ -123,15 +123,57 @@ pub const BRAKING_SHARE: f64 = 0.5;
 /// whose acceleration saturates overshoots a far target and rings around it.
 #[inline]
 pub fn sqrt_controller(e: f64, k: f64, a: f64) -> f64 {
-    if a.is_nan() || a <= 0.0 || a.is_infinite() {
-        return k * e;
+    SqrtController::new(k, a).eval(e, k)
+}
+
+/// [`sqrt_controller`] with its constants for one (k, a) formed once: the same operations on
+/// e, so the same bits.
+#[derive(Clone, Copy, Debug)]
+struct SqrtController {
+    /// a/k² (the end of the linear part); NaN when a is not a finite positive number (then the
+    /// law is k e everywhere).
+    lin: f64,
+    /// 2a and ½ a/k².
+    two_a: f64,
+    half_lin: f64,
+}
+
+impl SqrtController {
+    #[inline]
+    fn new(k: f64, a: f64) -> Self {
+        if a.is_nan() || a <= 0.0 || a.is_infinite() {
+            return SqrtController {
+                lin: f64::NAN,
+                two_a: f64::NAN,
+                half_lin: f64::NAN,
+            };
+        }
+        let lin = a / (k * k);
+        SqrtController {
+            lin,
+            two_a: 2.0 * a,
+            half_lin: 0.5 * lin,
+        }
     }
-    let lin = a / (k * k);
-    if e.abs() <= lin {
-        k * e
-    } else {
-        e.signum() * (2.0 * a * (e.abs() - 0.5 * lin)).sqrt()
+
+    #[inline]
+    fn eval(&self, e: f64, k: f64) -> f64 {
+        // (a NaN `lin`: the comparison is false, the linear law)
+        if !(e.abs() > self.lin) {
+            k * e
+        } else {
+            e.signum() * (self.two_a * (e.abs() - self.half_lin)).sqrt()
+        }
     }
+}
+
+/// The constants of the saturated reference's law for its current limits.
+#[derive(Clone, Copy, Debug)]
+struct SatConstants<const N: usize> {
+    /// k = ω_n/(2ξ) of the square-root controller, and the velocity loop's gain 2ξω_n.
+    k: f64,
+    gain: f64,
+    sqrt: [SqrtController; N],
 }
 
 /// The path's top speed and acceleration per DOF (|η̇_d|, |η̈_d| over the horizon).
@@ -321,13 +363,14 @@ impl<const N: usize> ReferenceModel<N> {
             ReferenceKind::Paper => self.step(&d.eta, dt),
             ReferenceKind::Saturated => {
                 let (x, v) = (self.eta_r, self.eta_r_dot);
-                let k1v = self.accel_sat(&x, &v, d);
+                let c = self.sat_constants();
+                let k1v = self.accel_sat_with(&c, &x, &v, d);
                 let (x2, v2) = (x + v * (dt / 2.0), v + k1v * (dt / 2.0));
-                let k2v = self.accel_sat(&x2, &v2, d);
+                let k2v = self.accel_sat_with(&c, &x2, &v2, d);
                 let (x3, v3) = (x + v2 * (dt / 2.0), v + k2v * (dt / 2.0));
-                let k3v = self.accel_sat(&x3, &v3, d);
+                let k3v = self.accel_sat_with(&c, &x3, &v3, d);
                 let (x4, v4) = (x + v3 * dt, v + k3v * dt);
-                let k4v = self.accel_sat(&x4, &v4, d);
+                let k4v = self.accel_sat_with(&c, &x4, &v4, d);
                 self.eta_r = x + (v + v2 * 2.0 + v3 * 2.0 + v4) * (dt / 6.0);
                 self.eta_r_dot = v + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
             }
@@ -340,6 +383,19 @@ impl<const N: usize> ReferenceModel<N> {
         wrap_error(eta_d - x, self.wrap_angles)
     }
 
+    /// The constants of [`ReferenceModel::accel_sat`] for the current limits, formed once per
+    /// evaluation of the reference (four RK4 stages share them).
+    #[inline]
+    fn sat_constants(&self) -> SatConstants<N> {
+        let (wn, xi) = (self.omega_n, self.xi);
+        let k = wn / (2.0 * xi);
+        SatConstants {
+            k,
+            gain: 2.0 * xi * wn,
+            sqrt: std::array::from_fn(|i| SqrtController::new(k, BRAKING_SHARE * self.a_max[i])),
+        }
+    }
+
     #[inline]
     fn accel_sat(
         &self,
@@ -347,13 +403,23 @@ impl<const N: usize> ReferenceModel<N> {
         v: &SVector<f64, N>,
         d: &Desired<N>,
     ) -> SVector<f64, N> {
+        self.accel_sat_with(&self.sat_constants(), x, v, d)
+    }
+
+    /// The saturated lag-free law with its constants `c` ([`ReferenceModel::sat_constants`]).
+    #[inline]
+    fn accel_sat_with(
+        &self,
+        c: &SatConstants<N>,
+        x: &SVector<f64, N>,
+        v: &SVector<f64, N>,
+        d: &Desired<N>,
+    ) -> SVector<f64, N> {
         let e = self.error(&d.eta, x);
-        let (wn, xi) = (self.omega_n, self.xi);
-        let k = wn / (2.0 * xi);
         SVector::from_fn(|i, _| {
-            let fb = sqrt_controller(e[i], k, BRAKING_SHARE * self.a_max[i]);
+            let fb = c.sqrt[i].eval(e[i], c.k);
             let vs = (d.eta_dot[i] + fb).clamp(-self.v_max[i], self.v_max[i]);
-            (d.eta_ddot[i] + 2.0 * xi * wn * (vs - v[i])).clamp(-self.a_max[i], self.a_max[i])
+            (d.eta_ddot[i] + c.gain * (vs - v[i])).clamp(-self.a_max[i], self.a_max[i])
         })
     }
 
