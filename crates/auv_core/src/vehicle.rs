@@ -449,6 +449,7 @@ impl Vehicle<6> for Fossen6 {
             self.forces_trig(&tr, nu, &nu_r)
         })
     }
+    #[inline]
     fn J_all_forces(
         &self,
         eta: &Vector6<f64>,

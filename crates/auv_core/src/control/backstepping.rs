@@ -243,7 +243,7 @@ fn is_block_diagonal<const N: usize>(j: &SMatrix<f64, N, N>) -> bool {
 }
 
 /// Per-step quantities the law is evaluated with (twice when Eq. 24 is on).
-struct Terms<const N: usize> {
+struct Terms<'a, const N: usize> {
     /// ψ(z2) of AppliedBound.
     psi: SVector<f64, N>,
     /// sgn_ε2(z2).
@@ -252,8 +252,9 @@ struct Terms<const N: usize> {
     p1z2: SVector<f64, N>,
     /// Earth-frame bound of the wrench a thruster loss can remove (AppliedBound).
     phi_eta: SVector<f64, N>,
-    j: SMatrix<f64, N, N>,
-    j_inv: SMatrix<f64, N, N>,
+    /// J and J⁻¹ (borrowed: no copy of the two matrices per step).
+    j: &'a SMatrix<f64, N, N>,
+    j_inv: &'a SMatrix<f64, N, N>,
     j_dot_nu: SVector<f64, N>,
     /// Ĉ_RB(ν)ν + Ĉ_A(ν)ν + D̂(ν)ν + ĝ(η).
     n_hat: SVector<f64, N>,
@@ -325,8 +326,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
     /// The parts of Eq. 19b–c that do not depend on α̇ (u1, u2 and their wrenches w1, w2),
     /// computed once per step: the law is evaluated twice when Eq. 24 is on.
     #[inline]
-    fn law_bounds(&self, tm: &Terms<N>) -> Bounds<N, M> {
-        let (s2, j, j_inv, eta_dot_norm) = (&tm.s2, &tm.j, &tm.j_inv, tm.eta_dot_norm);
+    fn law_bounds(&self, tm: &Terms<'_, N>) -> Bounds<N, M> {
+        let (s2, j, j_inv, eta_dot_norm) = (&tm.s2, tm.j, tm.j_inv, tm.eta_dot_norm);
         let b_pinv = &self.thrusters.b_pinv;
         let m_hat = self.nominal.mass();
         // Eq. 19b: −B⁺ J^T M̂_η (ρ̂0 + ρ̂1‖η̇‖ + ρ̂2‖η̇‖²) ⊙ sgn(z2), J^T M̂_η = M̂ J⁻¹
@@ -353,8 +354,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Backstepping<N, M, V> {
     /// Eq. 19a–c for a given α̇ (through η̈_R): returns u = u0 + u1 + u2 and φ, with u1, u2 of
     /// [`Backstepping::law_bounds`].
     #[inline]
-    fn law(&self, alpha_dot: &SVector<f64, N>, tm: &Terms<N>, bd: &Bounds<N, M>) -> Law<N, M> {
-        let (s2, j_inv) = (&tm.s2, &tm.j_inv);
+    fn law(&self, alpha_dot: &SVector<f64, N>, tm: &Terms<'_, N>, bd: &Bounds<N, M>) -> Law<N, M> {
+        let (s2, j_inv) = (&tm.s2, tm.j_inv);
         let st = &self.settings;
         let b_pinv = &self.thrusters.b_pinv;
         let m_hat = self.nominal.mass();
@@ -489,8 +490,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             s2,
             p1z2,
             phi_eta,
-            j,
-            j_inv,
+            j: &j,
+            j_inv: &j_inv,
             j_dot_nu,
             n_hat,
             eta_dot_norm,
