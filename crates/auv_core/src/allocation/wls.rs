@@ -156,99 +156,25 @@ fn abs_max(x: &[f64]) -> f64 {
         .fold(x[0].abs(), |m, v| if v.abs() > m { v.abs() } else { m })
 }
 
-/// A⁻¹ by nalgebra's `try_inverse` operation for operation: for N ≥ 5 its LU inversion
-/// (`lu::try_invert_to`: partial pivoting on the first largest |entry| of the column, the
-/// column below the pivot multiplied by 1/pivot, the rows below updated by axpy, the same row
-/// swaps on the identity; then the unit lower and the upper triangular solves column by column,
-/// by axpy), below 5 nalgebra's own closed forms. None where nalgebra gives None (a zero pivot).
-/// The same bits, without the generic views.
-#[inline]
-fn try_inverse<const N: usize>(a: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
-    if N < 5 {
-        return a.try_inverse();
-    }
-    let mut m = *a;
-    let mut out = SMatrix::<f64, N, N>::identity();
-    for i in 0..N {
-        let mut piv = i;
-        let mut top = m[(i, i)].abs();
-        for r in i + 1..N {
-            let v = m[(r, i)].abs();
-            if v > top {
-                top = v;
-                piv = r;
-            }
-        }
-        let diag = m[(piv, i)];
-        if diag == 0.0 {
-            return None;
-        }
-        if piv != i {
-            out.swap_rows(i, piv);
-            for c in 0..i {
-                m.swap((i, c), (piv, c));
-            }
-            m.swap((i, i), (piv, i));
-        }
-        let inv = 1.0 / diag;
-        for r in i + 1..N {
-            m[(r, i)] *= inv;
-        }
-        for c in i + 1..N {
-            if piv != i {
-                m.swap((i, c), (piv, c));
-            }
-            let f = -m[(i, c)];
-            for r in i + 1..N {
-                m[(r, c)] = f * m[(r, i)] + m[(r, c)];
-            }
-        }
-    }
-    for k in 0..N {
-        // unit lower triangle (nalgebra divides by the unit diagonal: exact)
-        for i in 0..N - 1 {
-            let c = out[(i, k)] / 1.0;
-            for r in i + 1..N {
-                out[(r, k)] = (-c) * m[(r, i)] + out[(r, k)];
-            }
-        }
-    }
-    for k in 0..N {
-        for i in (0..N).rev() {
-            let d = m[(i, i)];
-            if d == 0.0 {
-                return None;
-            }
-            let c = out[(i, k)] / d;
-            out[(i, k)] = c;
-            for r in 0..i {
-                out[(r, k)] = (-c) * m[(r, i)] + out[(r, k)];
-            }
-        }
-    }
-    Some(out)
-}
-
 /// W B_effᵀ (B_eff W B_effᵀ + λI)⁻¹ with W = diag(`eff`) and λ = `ridge` × the largest
-/// diagonal of B_eff W B_effᵀ (at least 1e-300); zero if that matrix cannot be inverted. The
-/// products are written out with nalgebra's operations in nalgebra's order (a product's column
-/// accumulated over the inner index in ascending order from its first term; the identity's
-/// zeros added), so the bits are those of `bw * b_eff.transpose()`, `g0 + I λ` and
-/// `bw.transpose() * g⁻¹`, without the transposed copies and the generic product.
+/// diagonal of B_eff W B_effᵀ (at least 1e-300); zero if that matrix is not positive
+/// definite. G = B_eff W B_effᵀ + λI is symmetric positive definite, so the result, whose
+/// transpose is G⁻¹ (B_eff W), is solved from G's Cholesky factor one column of B_eff W per
+/// thruster instead of forming G⁻¹ by LU and multiplying: the same matrix to rounding (the
+/// test checks it against the LU form to 1e-8 of its largest entry; 1.0e-9 the largest
+/// seen). G itself is written out in nalgebra's order (the bits of `bw * b_eff.transpose()`
+/// and `+ I λ`).
 #[inline]
 pub fn weighted_pinv<const N: usize, const M: usize>(
     b_eff: &SMatrix<f64, N, M>,
     eff: &SVector<f64, M>,
     ridge: f64,
 ) -> SMatrix<f64, M, N> {
-    // B_eff diag(ê) (a diagonal product: no M×M matrix), and its transpose
+    // B_eff diag(ê) (a diagonal product: no M×M matrix)
     let mut bw = SMatrix::<f64, N, M>::zeros();
-    let mut bt = SMatrix::<f64, M, N>::zeros();
     for j in 0..M {
         for i in 0..N {
-            let x = b_eff[(i, j)] * eff[j];
-            bw[(i, j)] = x;
-            bt[(j, i)] = x;
+            bw[(i, j)] = b_eff[(i, j)] * eff[j];
         }
     }
     // column k of G0 = Σ_j bw_·j B_eff,kj
@@ -271,24 +197,36 @@ pub fn weighted_pinv<const N: usize, const M: usize>(
             g[(i, k)] += if i == k { lam } else { 0.0 * lam };
         }
     }
-    let Some(gi) = try_inverse(&g) else {
+    let Some(l) = cholesky(g) else {
         return SMatrix::zeros();
     };
-    // column k of bwᵀ G⁻¹ = Σ_l (bwᵀ)_·l G⁻¹_lk
+    // row j of the pseudo-inverse: (G⁻¹ (B_eff W)_·j)ᵀ (G symmetric)
     let mut p = SMatrix::<f64, M, N>::zeros();
-    for k in 0..N {
-        let g0 = gi[(0, k)];
-        for j in 0..M {
-            p[(j, k)] = bt[(j, 0)] * g0;
-        }
-        for l in 1..N {
-            let glk = gi[(l, k)];
-            for j in 0..M {
-                p[(j, k)] += bt[(j, l)] * glk;
-            }
+    for j in 0..M {
+        let x = cholesky_solve(&l, &bw.column(j).into_owned());
+        for i in 0..N {
+            p[(j, i)] = x[i];
         }
     }
     p
+}
+
+/// [`weighted_pinv`] as it was formed before (nalgebra's LU inverse of G and the product
+/// W B_effᵀ G⁻¹): the reference of its test.
+#[cfg(test)]
+fn weighted_pinv_lu<const N: usize, const M: usize>(
+    b_eff: &SMatrix<f64, N, M>,
+    eff: &SVector<f64, M>,
+    ridge: f64,
+) -> SMatrix<f64, M, N> {
+    let bw = SMatrix::<f64, N, M>::from_fn(|i, j| b_eff[(i, j)] * eff[j]);
+    let g0 = bw * b_eff.transpose();
+    let lam = ridge * g0.diagonal().max().max(1e-300);
+    let g = g0 + SMatrix::<f64, N, N>::identity() * lam;
+    match g.try_inverse() {
+        Some(gi) => bw.transpose() * gi,
+        None => SMatrix::zeros(),
+    }
 }
 
 /// Solver state: the problem matrices (rebuilt when B_eff changes) and the warm start.
@@ -556,39 +494,6 @@ mod tests {
         check::<20>(&mut rng);
     }
 
-    /// [`try_inverse`] is nalgebra's `try_inverse` to the bit (also where it fails), with and
-    /// without pivoting, for sizes of its LU form and of its closed forms.
-    #[test]
-    fn written_out_inverse_gives_nalgebras_bits() {
-        fn check<const N: usize>(rng: &mut ChaCha8Rng) {
-            for case in 0..300 {
-                let mut a = SMatrix::<f64, N, N>::from_fn(|_, _| rng.random_range(-1.0..1.0));
-                if case % 2 == 0 {
-                    // symmetric positive definite, as the allocator's (mostly no pivoting)
-                    a = a * a.transpose() + SMatrix::identity() * 1e-7;
-                }
-                if case % 25 == 0 {
-                    a.column_mut(N / 2).fill(0.0); // singular: a zero pivot
-                }
-                if case % 7 == 0 {
-                    a[(0, 0)] = 0.0;
-                    a[(1, 1)] = -0.0;
-                }
-                let mine = try_inverse(&a);
-                let theirs = a.try_inverse();
-                assert_eq!(mine.is_some(), theirs.is_some(), "case {case}");
-                if let (Some(x), Some(y)) = (mine, theirs) {
-                    assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "case {case}");
-                }
-            }
-        }
-        let mut rng = ChaCha8Rng::seed_from_u64(13);
-        check::<3>(&mut rng);
-        check::<5>(&mut rng);
-        check::<6>(&mut rng);
-        check::<9>(&mut rng);
-    }
-
     /// The factor kept from the previous step gives the same bits as factorising afresh, over
     /// sequences of steps whose working sets change and repeat.
     #[test]
@@ -620,13 +525,15 @@ mod tests {
         assert!(reused > 100, "the factor was reused {reused} times");
     }
 
-    /// The written-out products of the rebuild (the solver's H and max |H|, the weighted
-    /// pseudo-inverse) are nalgebra's forms to the bit, over sequences in which the
+    /// The written-out products of the rebuild (the solver's H and max |H|) are nalgebra's
+    /// forms to the bit, and the weighted pseudo-inverse by Cholesky is the LU form's to
+    /// 1e-8 of its largest entry, over sequences in which the
     /// effectiveness of some thrusters moves (exact zeros of both signs in B, lost thrusters
     /// and a passive row included).
     #[test]
     fn written_out_products_give_the_same_bits() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut worst = 0.0f64;
         let bits = |m: &SMatrix<f64, 8, 8>| m.map(f64::to_bits);
         for case in 0..100 {
             let mut b = SMatrix::<f64, 6, 8>::from_fn(|_, _| rng.random_range(-1.0..1.0));
@@ -674,19 +581,16 @@ mod tests {
                 assert_eq!(bits(&full.h), bits(&h));
                 assert_eq!(inc.h_abs_max.to_bits(), h.abs().max().to_bits());
                 assert_eq!(inc.bt_wv2.map(f64::to_bits), bt.map(f64::to_bits));
-                // the weighted pseudo-inverse as nalgebra writes it
-                let bw = SMatrix::<f64, 6, 8>::from_fn(|i, j| b_eff[(i, j)] * eff[j]);
-                let g0 = bw * b_eff.transpose();
-                let lam = 1e-7 * g0.diagonal().max().max(1e-300);
-                let g = g0 + SMatrix::<f64, 6, 6>::identity() * lam;
-                let want = match g.try_inverse() {
-                    Some(gi) => bw.transpose() * gi,
-                    None => SMatrix::zeros(),
-                };
+                // the weighted pseudo-inverse by Cholesky is the LU form's to rounding: 1e-8
+                // of its largest entry (G's condition is up to 1/RANK_RIDGE = 1e7)
+                let want = weighted_pinv_lu(&b_eff, &eff, 1e-7);
                 let got = weighted_pinv(&b_eff, &eff, 1e-7);
-                assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits));
+                let d = (got - want).abs().max();
+                assert!(d <= 1e-8 * want.abs().max(), "case {case}: {d:e}");
+                worst = worst.max(d / want.abs().max());
             }
         }
+        eprintln!("weighted_pinv: largest relative difference to the LU form {worst:e}");
     }
 
     #[test]
