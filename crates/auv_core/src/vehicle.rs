@@ -263,6 +263,23 @@ pub fn gvect_trig(
     )
 }
 
+/// [`gvect_trig`] from its constant factors `c` = [W − B, x_g W − x_b B, y_g W − y_b B,
+/// z_g W − z_b B] (formed once by [`Fossen6::new`] with the operations of `gvect_trig`): the
+/// same bits.
+#[inline(always)]
+fn gvect_coef(c: &[f64; 4], tr: &kinematics::Trig) -> Vector6<f64> {
+    let (sphi, cphi, sth, cth) = (tr.sphi, tr.cphi, tr.sth, tr.cth);
+    let [wb, xgw, ygw, zgw] = *c;
+    Vector6::new(
+        wb * sth,
+        -wb * cth * sphi,
+        -wb * cth * cphi,
+        -ygw * cth * cphi + zgw * cth * sphi,
+        zgw * sth + xgw * cth * cphi,
+        -xgw * cth * sphi - ygw * sth,
+    )
+}
+
 /// Check a square matrix for finiteness, symmetry and positive definiteness.
 pub fn check_spd<const N: usize>(name: &str, m: &SMatrix<f64, N, N>) -> Result<()> {
     for (i, x) in m.iter().enumerate() {
@@ -299,6 +316,9 @@ pub struct Fossen6 {
     d_quad: Vector6<f64>,
     r_g: Vector3<f64>,
     r_b: Vector3<f64>,
+    /// The constant factors of g(η) (Fossen 2011, Eq. 4.6), computed once:
+    /// [W − B, x_g W − x_b B, y_g W − y_b B, z_g W − z_b B].
+    g_coef: [f64; 4],
 }
 
 impl Fossen6 {
@@ -338,7 +358,15 @@ impl Fossen6 {
         let m_inv = Cholesky::new(m)
             .expect("checked positive definite")
             .inverse();
+        let (w, bu) = (p.weight, p.buoyancy);
+        let g_coef = [
+            w - bu,
+            r_g[0] * w - r_b[0] * bu,
+            r_g[1] * w - r_b[1] * bu,
+            r_g[2] * w - r_b[2] * bu,
+        ];
         Ok(Fossen6 {
+            g_coef,
             m_rb,
             m_a,
             m,
@@ -390,13 +418,7 @@ impl Fossen6 {
         nu_r: &Vector6<f64>,
     ) -> Vector6<f64> {
         let damping = (self.d_lin + self.d_quad.component_mul(&nu_r.abs())).component_mul(nu_r);
-        let g = gvect_trig(
-            self.params.weight,
-            self.params.buoyancy,
-            &self.r_g,
-            &self.r_b,
-            tr,
-        );
+        let g = gvect_coef(&self.g_coef, tr);
         m2c_times(&self.m_rb, nu) + m2c_times(&self.m_a, nu_r) + damping + g
     }
 
@@ -654,6 +676,13 @@ mod tests {
             assert_eq!(ji.map(f64::to_bits), ji2.map(f64::to_bits));
             assert_eq!(bits(&jdn), bits(&jdn2));
             assert_eq!(bits(&n), bits(&v.forces(&eta, &nu, &nu)));
+            // g(η) from the precomputed factors: the bits of the formula with W, B, r_g, r_b
+            let p = &v.params;
+            let want = gvect(p.weight, p.buoyancy, &v.r_g, &v.r_b, &eta);
+            assert_eq!(
+                bits(&gvect_coef(&v.g_coef, &kinematics::Trig::of(&eta))),
+                bits(&want)
+            );
             let vcs = [
                 Vector3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)),
                 Vector3::new(rnd(-1.0, 1.0), rnd(-1.0, 1.0), rnd(-1.0, 1.0)),
