@@ -46,7 +46,7 @@ fn cholesky<const M: usize>(mut a: SMatrix<f64, M, M>) -> Option<SMatrix<f64, M,
             axpy(col_j, f, col_k);
         }
         let d = col_j[0];
-        if d == 0.0 || !(d >= 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return None;
         }
         let s = d.sqrt();
@@ -62,7 +62,7 @@ fn cholesky<const M: usize>(mut a: SMatrix<f64, M, M>) -> Option<SMatrix<f64, M,
 #[inline(always)]
 fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
-        *yi = a * xi + *yi;
+        *yi += a * xi;
     }
 }
 

@@ -158,8 +158,7 @@ impl SqrtController {
 
     #[inline]
     fn eval(&self, e: f64, k: f64) -> f64 {
-        // (a NaN `lin`: the comparison is false, the linear law)
-        if !(e.abs() > self.lin) {
+        if self.lin.is_nan() || e.abs() <= self.lin {
             k * e
         } else {
             e.signum() * (self.two_a * (e.abs() - self.half_lin)).sqrt()
