@@ -237,6 +237,20 @@ fn jtmul<const N: usize>(j: &SMatrix<f64, N, N>, x: &SVector<f64, N>) -> SVector
     block_mul(|i, k| j[(k, i)], x)
 }
 
+/// Row i of `a` dotted with row i of `b`, with the bits of nalgebra's
+/// `a.row(i).dot(&b.row(i))`: for a 1×N view nalgebra sums column by column from +0, adding
+/// each column's (zero) eight accumulators (+0) before its one product; a sum that starts at
+/// +0 is never −0, so those additions are the identity, and the dot product is
+/// (((+0 + a_i0 b_i0) + a_i1 b_i1) + …).
+#[inline(always)]
+fn row_dot<const N: usize>(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, N>, i: usize) -> f64 {
+    let mut r = 0.0;
+    for k in 0..N {
+        r += a[(i, k)] * b[(i, k)];
+    }
+    r
+}
+
 /// Whether the off-diagonal 3×3 blocks of a 6×6 matrix are +0 (any other size: true).
 fn is_block_diagonal<const N: usize>(j: &SMatrix<f64, N, N>) -> bool {
     N != 6 || (0..3).all(|i| (3..6).all(|k| j[(i, k)].to_bits() == 0 && j[(k, i)].to_bits() == 0))
@@ -594,7 +608,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
                     jmul(&j, &minv.column(k).into_owned())
                 }));
                 for i in 0..N {
-                    let m_eta_inv_ii = jm.row(i).dot(&j.row(i));
+                    let m_eta_inv_ii = row_dot(&jm, &j, i);
                     let drive = g_adapt[i] * phi_eta[i] * m_eta_inv_ii;
                     let r = self.rho_hat[3][i]
                         + dt * (gm[3][i] * drive - st.rho3_leak * self.rho_hat[3][i]);
@@ -690,6 +704,19 @@ mod tests {
                 assert!(
                     same(&col, &(j * minv).column(k).into_owned()),
                     "{case}: J M⁻¹"
+                );
+            }
+            // the rows' dot product (with special values in one of the matrices)
+            let mut jm = j * minv;
+            if case % 2 == 1 {
+                jm[(case % 6, (case / 6) % 6)] = specials[case % specials.len()];
+                jm[((case / 3) % 6, case % 6)] = -0.0;
+            }
+            for i in 0..6 {
+                let (a, b) = (row_dot(&jm, &j, i), jm.row(i).dot(&j.row(i)));
+                assert!(
+                    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                    "{case}"
                 );
             }
         }
