@@ -210,6 +210,20 @@ pub fn mul6(m: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
     Vector6::from(y)
 }
 
+/// M x for a 6×6 M whose off-diagonal entries are +0 (`d` its diagonal), with the bits of
+/// [`mul6`]: the dense sum adds (+0)·x_j, ±0 for a finite x_j, to the one product d_i x_i,
+/// which leaves it unchanged unless it is itself 0; so where every x_j is finite and every
+/// d_i x_i ≠ 0 the products are the result, and otherwise the dense product is taken.
+#[inline(always)]
+pub fn diag_mul6(d: &Vector6<f64>, m: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
+    let p = d.component_mul(x);
+    if x.iter().all(|v| v.is_finite()) && p.iter().all(|v| *v != 0.0) {
+        p
+    } else {
+        mul6(m, x)
+    }
+}
+
 #[inline(always)]
 fn m2c_ab(m: &Matrix6<f64>, nu: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let mv = mul6(m, nu);
@@ -222,7 +236,14 @@ fn m2c_ab(m: &Matrix6<f64>, nu: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
 /// C(ν) ν from [`m2c`] without forming the matrix: [−a × ν2, −a × ν1 − b × ν2].
 #[inline(always)]
 pub fn m2c_times(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
-    let (a, b) = m2c_ab(m, nu);
+    m2c_times_of(&mul6(m, nu), nu)
+}
+
+/// [`m2c_times`] from the product `mv` = M ν.
+#[inline(always)]
+fn m2c_times_of(mv: &Vector6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
+    let a = Vector3::new(mv[0], mv[1], mv[2]);
+    let b = Vector3::new(mv[3], mv[4], mv[5]);
     let nu1 = Vector3::new(nu[0], nu[1], nu[2]);
     let nu2 = Vector3::new(nu[3], nu[4], nu[5]);
     let top = -a.cross(&nu2);
@@ -319,6 +340,8 @@ pub struct Fossen6 {
     /// The constant factors of g(η) (Fossen 2011, Eq. 4.6), computed once:
     /// [W − B, x_g W − x_b B, y_g W − y_b B, z_g W − z_b B].
     g_coef: [f64; 4],
+    /// M_A's diagonal when its off-diagonal entries are all +0 ([`diag_mul6`]).
+    m_a_diag: Option<Vector6<f64>>,
 }
 
 impl Fossen6 {
@@ -365,8 +388,12 @@ impl Fossen6 {
             r_g[1] * w - r_b[1] * bu,
             r_g[2] * w - r_b[2] * bu,
         ];
+        let m_a_diag = (0..6)
+            .all(|j| (0..6).all(|i| i == j || m_a[(i, j)].to_bits() == 0))
+            .then(|| m_a.diagonal());
         Ok(Fossen6 {
             g_coef,
+            m_a_diag,
             m_rb,
             m_a,
             m,
@@ -419,7 +446,12 @@ impl Fossen6 {
     ) -> Vector6<f64> {
         let damping = (self.d_lin + self.d_quad.component_mul(&nu_r.abs())).component_mul(nu_r);
         let g = gvect_coef(&self.g_coef, tr);
-        m2c_times(&self.m_rb, nu) + m2c_times(&self.m_a, nu_r) + damping + g
+        // M_A ν_r: diagonal for a sphere (ODIN), one product per DOF (the same bits)
+        let ma_nu = match &self.m_a_diag {
+            Some(d) => diag_mul6(d, &self.m_a, nu_r),
+            None => mul6(&self.m_a, nu_r),
+        };
+        m2c_times(&self.m_rb, nu) + m2c_times_of(&ma_nu, nu_r) + damping + g
     }
 
     /// g(η) (Fossen 2011, Eq. 4.6).
@@ -662,6 +694,21 @@ mod tests {
             let m = Matrix6::from_fn(|_, _| rnd(-3.0, 3.0));
             let x = Vector6::from_fn(|_, _| rnd(-2.0, 2.0));
             assert_eq!(bits(&mul6(&m, &x)), bits(&(m * x)));
+            // a diagonal M: the products alone where they are the dense sum, with zeros,
+            // signed zeros and non-finite entries among x
+            let d = Vector6::from_fn(|i, _| if i == 2 { 0.0 } else { rnd(-3.0, 3.0) });
+            let mut xs = x;
+            let specials = [0.0, -0.0, f64::INFINITY, f64::NAN, -1e-300];
+            let k = (rnd(0.0, 6.0) as usize).min(5);
+            xs[k] = specials[(rnd(0.0, 5.0) as usize).min(4)];
+            for (dd, xx) in [(d, x), (d, xs), (Vector6::repeat(1.5), x)] {
+                let m = Matrix6::from_diagonal(&dd);
+                let (a, b) = (diag_mul6(&dd, &m, &xx), mul6(&m, &xx));
+                assert!((0..6)
+                    .all(|i| a[i].to_bits() == b[i].to_bits() || (a[i].is_nan() && b[i].is_nan())));
+            }
+            // and the vehicle's M_A (ODIN's is diagonal) takes that path
+            assert!(v.m_a_diag.is_some());
             let eta = Vector6::from_fn(|i, _| {
                 if i < 3 {
                     rnd(-5.0, 5.0)
