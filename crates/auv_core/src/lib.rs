@@ -43,4 +43,7 @@ pub mod sensing;
 pub mod sim;
 pub mod vehicle;
 
+#[cfg(test)]
+pub(crate) mod testing;
+
 pub use error::{AuvError, Result};

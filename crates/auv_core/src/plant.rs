@@ -217,13 +217,7 @@ mod tests {
         p.weight = 80.0 * 9.81;
         p.buoyancy = 80.0 * 9.81 + 15.0;
         let v = Fossen6::new(p.clone()).unwrap();
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = |lo: f64, hi: f64| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut rnd = crate::testing::xorshift(0x2545_f491_4f6c_dd1du64);
         for _ in 0..200 {
             let eta = Vector6::from_fn(|i, _| {
                 if i < 3 {

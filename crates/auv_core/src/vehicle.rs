@@ -682,13 +682,7 @@ mod tests {
             ..Fossen6Params::odin()
         })
         .unwrap();
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = |lo: f64, hi: f64| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut rnd = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15u64);
         let bits = |x: &Vector6<f64>| x.map(f64::to_bits);
         for _ in 0..200 {
             let m = Matrix6::from_fn(|_, _| rnd(-3.0, 3.0));

@@ -643,13 +643,7 @@ mod tests {
     #[test]
     fn block_products_give_the_dense_products_bits() {
         let v = Fossen6::odin();
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = |lo: f64, hi: f64| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut rnd = crate::testing::xorshift(0x2545_f491_4f6c_dd1du64);
         let same = |a: &SVector<f64, 6>, b: &SVector<f64, 6>| {
             (0..6).all(|i| a[i].to_bits() == b[i].to_bits() || (a[i].is_nan() && b[i].is_nan()))
         };

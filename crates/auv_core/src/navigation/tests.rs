@@ -90,17 +90,29 @@ struct Run {
 }
 
 fn run(k: &SensorKitConfig, faults: &[SensorFault], seed: u64, t_end: f64) -> Run {
+    run_with(k, faults, seed, t_end, &truth)
+}
+
+/// Run `k` (with `faults`) on the trajectory `state` from its value at 0, with no wrench
+/// believed delivered: the estimates and the filter at the end.
+fn run_with(
+    k: &SensorKitConfig,
+    faults: &[SensorFault],
+    seed: u64,
+    t_end: f64,
+    state: &dyn Fn(f64) -> PlantState<6>,
+) -> Run {
     let mut sensing = SensorKit::new(k, faults, DT, seed).unwrap();
     let v = Fossen6::new(Fossen6Params::odin()).unwrap();
     let mut f = NavFilter::new(k, v, DT);
-    let x0 = truth(0.0);
+    let x0 = state(0.0);
     f.reset(&x0.eta, &x0.nu, seed);
     let mut m = crate::sensing::Measurements::<6>::default();
     let mut out = NavEstimate::<6>::default();
     let mut est = Vec::new();
     for i in 0..(t_end / DT).round() as usize {
         let t = i as f64 * DT;
-        sensing.sense(t, &truth(t), &mut m);
+        sensing.sense(t, &state(t), &mut m);
         f.update(t, &m, &SVector::zeros(), &mut out);
         est.push(out);
     }
@@ -387,21 +399,7 @@ fn run_on(
     t_end: f64,
     state: &dyn Fn(f64) -> PlantState<6>,
 ) -> Vec<NavEstimate<6>> {
-    let mut sensing = SensorKit::new(k, &[], DT, seed).unwrap();
-    let v = Fossen6::new(Fossen6Params::odin()).unwrap();
-    let mut f = NavFilter::new(k, v, DT);
-    let x0 = state(0.0);
-    f.reset(&x0.eta, &x0.nu, seed);
-    let mut m = crate::sensing::Measurements::<6>::default();
-    let mut out = NavEstimate::<6>::default();
-    let mut est = Vec::new();
-    for i in 0..(t_end / DT).round() as usize {
-        let t = i as f64 * DT;
-        sensing.sense(t, &state(t), &mut m);
-        f.update(t, &m, &SVector::zeros(), &mut out);
-        est.push(out);
-    }
-    est
+    run_with(k, &[], seed, t_end, state).est
 }
 
 /// The AHRS's per-run heading bias (0.1 rad, the BlueROV2 Heavy's) is estimated from the
