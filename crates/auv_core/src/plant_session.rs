@@ -26,8 +26,6 @@ use crate::plant::{self, PlantState};
 use crate::sim::{self, ClosedLoop, DivergenceLimits, Status};
 use crate::vehicle::Vehicle;
 use nalgebra::{SVector, Vector3};
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 /// ω_n (rad/s) and ξ of the reference model giving η_R when the scenario's controller has
 /// none (the paper's ODIN values).
@@ -38,8 +36,9 @@ const DEFAULT_REFERENCE: (f64, f64) = (0.5, 1.0);
 /// z1 = η − η_R), τ (N, N·m, delivered over the last interval), the applied thrust per
 /// thruster (N), K (loss of effectiveness per thruster at the start of the last interval), the
 /// earth-frame current (m/s) of the last interval; η̂ and ν̂, what a controller may read: the
-/// navigation filter's estimate with a sensor kit (then `eta_meas` is η̂ as well), η with the
-/// scenario's noise and the true ν with perfect sensing.
+/// navigation filter's estimate with a sensor kit, η with the scenario's noise and the true ν
+/// with perfect sensing (`eta_meas` is η̂ too: the column of before, kept for the code that
+/// reads it).
 pub fn state_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
     vec![
         ("t", 1),
@@ -76,8 +75,6 @@ pub struct PlantSession<const N: usize, const M: usize, V: Vehicle<N>> {
     pub dt: f64,
     pub substeps: usize,
     pub x0: PlantState<N>,
-    eta_noise_std: SVector<f64, N>,
-    noise_rng: ChaCha8Rng,
     pub limits: DivergenceLimits,
     /// The attitude range past which the vehicle has capsized (the step ends the episode when
     /// `attitude.stop`).
@@ -87,13 +84,12 @@ pub struct PlantSession<const N: usize, const M: usize, V: Vehicle<N>> {
     /// Control intervals done.
     k: u64,
     status: Status,
-    eta_meas: SVector<f64, N>,
     applied: SVector<f64, M>,
     kdiag: SVector<f64, M>,
     tau: SVector<f64, N>,
     vc: Vector3<f64>,
-    /// The sensing and navigation stages (a kit and its filter; perfect sensing passes the
-    /// measured η and the true ν through), run after every interval as in the closed loop.
+    /// The closed loop's sensing and navigation stages (a kit and its filter; perfect sensing
+    /// passes η with `eta_noise_std` and the true ν through), run after every interval.
     sensing: crate::sensing::Sensing<N>,
     navigation: crate::navigation::Navigation<N, V>,
     meas: crate::sensing::Measurements<N>,
@@ -114,7 +110,6 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
             _ => DEFAULT_REFERENCE,
         };
         let eta_d0: SVector<f64, N> = cl.trajectory.eval(0.0);
-        let kit = matches!(cl.sensing, crate::sensing::Sensing::Kit(_));
         let mut s = PlantSession {
             vehicle: cl.plant,
             thrusters: cl.thrusters,
@@ -127,30 +122,16 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
             dt: cl.dt,
             substeps: cl.substeps,
             x0: cl.x0,
-            eta_noise_std: match &cl.sensing {
-                crate::sensing::Sensing::Perfect { eta_noise_std, .. } => *eta_noise_std,
-                crate::sensing::Sensing::Kit(_) => SVector::zeros(),
-            },
-            noise_rng: sim::noise_rng(c.seed),
             limits: cl.limits,
             attitude: cl.attitude,
             x: cl.x0,
             k: 0,
             status: Status::Finished,
-            eta_meas: cl.x0.eta,
             applied: SVector::zeros(),
             kdiag: SVector::zeros(),
             tau: SVector::zeros(),
             vc: Vector3::zeros(),
-            sensing: if kit {
-                cl.sensing
-            } else {
-                // (perfect sensing's noise is drawn by the session's own stream, `measure`)
-                crate::sensing::Sensing::Perfect {
-                    eta_noise_std: SVector::zeros(),
-                    rng: sim::noise_rng(c.seed),
-                }
-            },
+            sensing: cl.sensing,
             navigation: cl.navigation,
             meas: Default::default(),
             nav: Default::default(),
@@ -166,11 +147,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
     /// of `seed`.
     pub fn reset(&mut self, seed: u64) -> Result<()> {
         self.current = GaussMarkovCurrent::new(self.current_params.clone(), seed)?;
-        self.noise_rng = sim::noise_rng(seed);
+        self.sensing.reset(seed);
         self.seed = seed;
-        if let crate::sensing::Sensing::Kit(k) = &mut self.sensing {
-            k.reset(seed);
-        }
         self.restart();
         Ok(())
     }
@@ -196,33 +174,14 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
         self.measure();
     }
 
-    /// Whether the session senses through a kit and its filter.
-    fn has_kit(&self) -> bool {
-        matches!(self.sensing, crate::sensing::Sensing::Kit(_))
-    }
-
-    /// Draw the measurement of the current η (the closed loop's order: one draw per DOF per
-    /// interval, only when some noise is set).
-    /// With a kit: sense the state at t and update the filter with the wrench the commands
-    /// were expected to deliver over the last interval (B ū), as the closed loop does.
+    /// Sense the state at t and update the navigation stage with the wrench the commands were
+    /// expected to deliver over the last interval (B ū), as the closed loop does (its order:
+    /// one η noise draw per DOF per interval, only when some noise is set).
     fn measure(&mut self) {
-        if self.has_kit() {
-            let t = self.t();
-            self.sensing.sense(t, &self.x, &mut self.meas);
-            let tau = self.thrusters.b * self.u_expected;
-            self.navigation.update(t, &self.meas, &tau, &mut self.nav);
-            self.eta_meas = self.nav.eta;
-            return;
-        }
-        self.eta_meas = self.x.eta;
-        if self.eta_noise_std.iter().any(|s| *s > 0.0) {
-            for i in 0..N {
-                let n: f64 = StandardNormal.sample(&mut self.noise_rng);
-                self.eta_meas[i] += self.eta_noise_std[i] * n;
-            }
-        }
-        self.nav.eta = self.eta_meas;
-        self.nav.nu = self.x.nu;
+        let t = self.t();
+        self.sensing.sense(t, &self.x, &mut self.meas);
+        let tau = self.thrusters.b * self.u_expected;
+        self.navigation.update(t, &self.meas, &tau, &mut self.nav);
     }
 
     /// Time now (s): intervals done × T, as the closed loop counts it.
@@ -324,7 +283,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> PlantSession<N, M, V> {
         put(&[self.t()]);
         put(self.x.eta.as_slice());
         put(self.x.nu.as_slice());
-        put(self.eta_meas.as_slice());
+        put(self.nav.eta.as_slice());
         put(eta_d.as_slice());
         put(self.reference.eta_r.as_slice());
         put(self.tau.as_slice());

@@ -448,6 +448,15 @@ pub enum Sensing<const N: usize> {
 }
 
 impl<const N: usize> Sensing<N> {
+    /// Back to t = 0 with the random streams of `seed`: the η noise's (perfect sensing), or
+    /// the kit's per-run biases and sample clocks.
+    pub fn reset(&mut self, seed: u64) {
+        match self {
+            Sensing::Perfect { rng, .. } => *rng = crate::sim::noise_rng(seed),
+            Sensing::Kit(k) => k.reset(seed),
+        }
+    }
+
     /// Measure the true state `x` at control time `t` into `out`.
     #[inline]
     pub fn sense(&mut self, t: f64, x: &PlantState<N>, out: &mut Measurements<N>) {
