@@ -300,7 +300,7 @@ pub struct FeedbackEstimator<const M: usize> {
     /// Its measurement variance σ_y² per thruster (fractions of the limit squared).
     trend_r: SVector<f64, M>,
     /// The short fit's effectiveness (before the trend filter).
-    pub short: SVector<f64, M>,
+    short: SVector<f64, M>,
     pub estimate: FaultEstimate<M>,
 }
 

@@ -494,21 +494,13 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
     /// sin/cos of Θ̂ (computed again only when Θ̂ changed since the last call).
     #[inline]
     fn trig_of(&mut self, th: &Vector3<f64>) -> Trig {
-        let bits = [th[0].to_bits(), th[1].to_bits(), th[2].to_bits()];
-        if bits != self.trig.0 {
-            self.trig = (bits, Trig::of_angles(th[0], th[1], th[2]));
-        }
-        self.trig.1
+        cached_trig(&mut self.trig, th)
     }
 
     /// [`Self::trig_of`] for the AHRS's attitude (its own cache).
     #[inline]
     fn trig_ahrs_of(&mut self, th: &Vector3<f64>) -> Trig {
-        let bits = [th[0].to_bits(), th[1].to_bits(), th[2].to_bits()];
-        if bits != self.trig_ahrs.0 {
-            self.trig_ahrs = (bits, Trig::of_angles(th[0], th[1], th[2]));
-        }
-        self.trig_ahrs.1
+        cached_trig(&mut self.trig_ahrs, th)
     }
 
     /// Propagate the translation and rate channels over one control interval with the wrench
@@ -1038,4 +1030,15 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             out.health[i] = h.value(t, self.cfg.silence);
         }
     }
+}
+
+/// sin/cos of the angles `th` from `cache`, computed again only when `th` changed (to the bit)
+/// since the cache was filled.
+#[inline]
+fn cached_trig(cache: &mut ([u64; 3], Trig), th: &Vector3<f64>) -> Trig {
+    let bits = [th[0].to_bits(), th[1].to_bits(), th[2].to_bits()];
+    if bits != cache.0 {
+        *cache = (bits, Trig::of_angles(th[0], th[1], th[2]));
+    }
+    cache.1
 }
