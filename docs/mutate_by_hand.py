@@ -116,6 +116,7 @@ MUTATIONS = [
      "const PATH_MARGIN_AFTER_FAULT: f64 = 0.025;"],
     # under-actuated vehicles
     *const(TH, "SPAN_TOLERANCE", "1e-3", "1.1e-3", "0.9e-3"),
+    *const(TH, "DRAG_SHARE", "0.5", "0.55", "0.45"),
     # motion estimation: the decision thresholds ...
     *const(MO, "ISOLATE_SHARE", "0.5", "0.55", "0.45"),
     *const(MO, "DEEPEN_SHARE", "0.3", "0.33", "0.27"),

@@ -9,7 +9,10 @@ Cases (fresh draws from `seed`):
   horizontal thrusters lost (the draws of docs/capsize_study.py);
 - ``bluerov2-vertical-lost``: the standard BlueROV2 (under-actuated, pitch passive) on its
   scaled ellipse with one of its two vertical thrusters lost at a uniform onset in the scaled
-  10-60 s, model factor U(0.5, 1.0), a fresh current seed.
+  10-60 s, model factor U(0.5, 1.0), a fresh current seed;
+- ``heavy-two-horizontal-lost``, ``rexrov-two-horizontal-lost``: the ODIN case carried to
+  BlueROV2 Heavy and RexROV (their scaled ellipse, ``robust()``, two of their four horizontal
+  thrusters lost, onsets and spacing scaled by the similarity rule of docs/vehicles.md).
 
 "Kept DOFs in region": the error e of every DOF neither given up nor passive inside the region
 at every step from the first give-up + the scenario's recovery window to the end.
@@ -54,9 +57,29 @@ def _bluerov2_vertical(rng: np.random.Generator) -> auvftc.Scenario:
         j, auvftc.TotalFailure(onset=float(rng.uniform(10.0, 60.0)) * ts))
 
 
+#: The horizontal thrusters of the presets carried over from the ODIN case.
+HORIZONTAL = {"bluerov2_heavy": (0, 1, 2, 3), "rexrov": (4, 5, 6, 7)}
+
+
+def _two_horizontal(vehicle: str) -> Callable[[np.random.Generator], auvftc.Scenario]:
+    def make(rng: np.random.Generator) -> auvftc.Scenario:
+        m = vehicles.load_vehicle(vehicle)
+        ts = vehicles.similarity(m).time
+        a, b = (int(x) for x in rng.choice(HORIZONTAL[vehicle], size=2, replace=False))
+        t1 = float(rng.uniform(10, 70)) * ts
+        t2 = t1 + float(rng.uniform(0, 20)) * ts
+        return vehicles.ellipse_scenario(m).replace(
+            uncertainty=float(rng.uniform(0.5, 1.0)), seed=int(rng.integers(0, 2**31)),
+            recovery_window=t2 - t1 + 15.0 * ts).with_fault(
+            a, auvftc.TotalFailure(onset=t1)).with_fault(b, auvftc.TotalFailure(onset=t2))
+    return make
+
+
 def cases() -> Dict[str, Callable[[np.random.Generator], auvftc.Scenario]]:
     return {"odin-two-horizontal-lost": _capsize_study()._odin_two,
-            "bluerov2-vertical-lost": _bluerov2_vertical}
+            "bluerov2-vertical-lost": _bluerov2_vertical,
+            "heavy-two-horizontal-lost": _two_horizontal("bluerov2_heavy"),
+            "rexrov-two-horizontal-lost": _two_horizontal("rexrov")}
 
 
 def one(sc: auvftc.Scenario) -> Dict[str, Any]:

@@ -120,6 +120,28 @@ def test_a_rank_loss_gives_up_position_and_keeps_the_attitude():
     assert p.status == "capsized" and "note" not in p.status.info
 
 
+def test_a_diagonal_pair_lost_gives_up_surge_and_sway_and_stays_upright():
+    # thrusters 1 and 3 lost at 40 s and 49 s: the two left (0 and 2) push surge and sway in a
+    # fixed proportion. Sway is given up (outside the span), and surge with it: serving surge
+    # would push sway as hard (docs/verdicts.md, "Rank loss"). With surge kept this draw
+    # capsized (roll past 60 deg, 2 s after the second loss); now it finishes with the attitude
+    # near its start.
+    two = BASE.replace(t_final=100.0, uncertainty=0.95, seed=1705089873,
+                       recovery_window=24.0).with_fault(
+        1, auvftc.TotalFailure(onset=40.0)).with_fault(3, auvftc.TotalFailure(onset=49.0))
+    r = auvftc.simulate(two)
+    s = r.summary
+    assert s["min_rank"] == 5 and 49.0 < s["rank_loss_time"] < 49.2
+    assert s["given_up_time"][0] == s["given_up_time"][1] == s["rank_loss_time"]
+    assert np.isnan(s["given_up_time"][2:]).all()
+    assert r.status == "finished"
+    assert math.degrees(max(s["max_abs_roll"], s["max_abs_pitch"])) < 10.5
+    # heave and the attitude stay in their region once the transient of the loss is over
+    after = r.t >= 49.0 + two.recovery_window
+    ratio = np.abs(r.e[after]).max(axis=0) / np.asarray(two.controller.eps1)
+    assert (ratio[2:] < 1.0).all(), ratio
+
+
 def test_monte_carlo_counts_capsizes_apart_from_divergences():
     sc = BASE.replace(trajectory=auvftc.Constant(value=(0, 0, 0, 0, 0, 0)), t_final=5.0,
                       nu0=(0.0,) * 6)

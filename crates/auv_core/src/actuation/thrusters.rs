@@ -158,6 +158,69 @@ pub fn spanned_dofs_in_order<const N: usize, const M: usize>(
     std::array::from_fn(|i| chosen.contains(&i))
 }
 
+/// Share of its own push above which serving a kept translational DOF also pushes a given-up
+/// DOF ([`drop_dragging_dofs`]). A given-up DOF's row of B (unit-scaled) lies in the span of
+/// the kept rows, r_g = Σₖ cₖ rₖ, so the thrust that serves kept DOF k alone drives g with
+/// cₖ times the same unit effort. Two diagonally opposite vectored thrusters left working push
+/// surge and sway together (c = 1): serving surge then pushes sway as hard, and nobody
+/// controls sway.
+pub const DRAG_SHARE: f64 = 0.5;
+
+/// After a rank loss: give up, in turn, each kept translational DOF (surge, sway, heave) whose
+/// service drags a given-up DOF along ([`DRAG_SHARE`]), the last-kept first. `b` is B with
+/// the lost columns zeroed; `kept` the DOFs [`spanned_dofs_in_order`] chose, in `order`;
+/// `exempt` the DOFs a drag is harmless on (the restoring-held roll and pitch: a side effect on
+/// them settles, one on a free position grows without bound). The attitude is never given up
+/// here: the design keeps attitude and gives up position.
+pub fn drop_dragging_dofs<const N: usize, const M: usize>(
+    b: &SMatrix<f64, N, M>,
+    kept: [bool; N],
+    candidates: &[bool; N],
+    order: &[usize],
+    exempt: &[bool; N],
+) -> [bool; N] {
+    let mut kept = kept;
+    'again: loop {
+        let rows: Vec<usize> = order
+            .iter()
+            .copied()
+            .filter(|i| *i < N && kept[*i])
+            .collect();
+        let given: Vec<usize> = (0..N)
+            .filter(|g| candidates[*g] && !kept[*g] && !exempt[*g])
+            .collect();
+        if given.is_empty() || rows.is_empty() {
+            return kept;
+        }
+        let unit = |i: usize| {
+            let n = b.row(i).norm();
+            DMatrix::<f64>::from_fn(1, M, |_, j| if n > 0.0 { b[(i, j)] / n } else { 0.0 })
+        };
+        let mut r = DMatrix::<f64>::zeros(rows.len(), M);
+        for (k, &i) in rows.iter().enumerate() {
+            r.set_row(k, &unit(i).row(0));
+        }
+        let Some(gram_inv) = (&r * r.transpose()).try_inverse() else {
+            return kept;
+        };
+        // column k: the minimum-norm unit-effort thrust that serves kept DOF k alone
+        let serve = r.transpose() * gram_inv;
+        for (k, &i) in rows.iter().enumerate().rev() {
+            if i >= 3 || N != 6 {
+                continue;
+            }
+            let drags = given
+                .iter()
+                .any(|g| (unit(*g) * serve.column(k))[(0, 0)].abs() >= DRAG_SHARE);
+            if drags {
+                kept[i] = false;
+                continue 'again;
+            }
+        }
+        return kept;
+    }
+}
+
 /// Every entry of B finite, or an error naming the first that is not (`thrusters.B[i][j]`).
 pub fn check_b_finite<const N: usize, const M: usize>(b: &SMatrix<f64, N, M>) -> Result<()> {
     for i in 0..N {
@@ -578,5 +641,41 @@ mod tests {
                 prev = a;
             }
         }
+    }
+
+    #[test]
+    fn a_kept_translation_is_given_up_when_it_drags_a_given_up_one() {
+        // two thrusters; surge and yaw kept (rows orthonormal once unit-scaled), sway given
+        // up, its unit row r_Y = cos θ r_X + sin θ r_N: serving surge alone drags sway by
+        // cos θ. At 0.46 surge is kept, at 0.54 it is given up (DRAG_SHARE = 0.5 ± 8 %).
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let b_for = |c: f64| {
+            let s = (1.0 - c * c).sqrt();
+            let (rx, rn) = ([h, -h], [h, h]);
+            SMatrix::<f64, 6, 2>::from_fn(|i, j| match i {
+                0 => 2.0 * rx[j],
+                1 => 3.0 * (c * rx[j] + s * rn[j]),
+                5 => 0.5 * rn[j],
+                _ => 0.0,
+            })
+        };
+        let order = [5, 2, 0, 1, 3, 4];
+        let kept = [true, false, false, false, false, true];
+        let all = [true; 6];
+        let none = [false; 6];
+        let below = drop_dragging_dofs(&b_for(0.46), kept, &all, &order, &none);
+        assert_eq!(below, kept);
+        let above = drop_dragging_dofs(&b_for(0.54), kept, &all, &order, &none);
+        assert_eq!(above, [false, false, false, false, false, true]);
+        // a drag on an exempt DOF (a restoring-held angle) does not count
+        let exempt = [false, true, false, false, false, false];
+        let held = drop_dragging_dofs(&b_for(1.0), kept, &all, &order, &exempt);
+        assert_eq!(held, kept);
+        // yaw (attitude) is never given up here, whatever it drags
+        let yaw_only = [false, false, false, false, false, true];
+        assert_eq!(
+            drop_dragging_dofs(&b_for(1.0), yaw_only, &all, &order, &none),
+            yaw_only
+        );
     }
 }

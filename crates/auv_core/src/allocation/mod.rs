@@ -181,6 +181,8 @@ pub struct Allocation<const N: usize, const M: usize> {
     active: [bool; N],
     /// [`RANK_LOSS_PREFERENCE`] with the restoring-held angles moved last.
     keep_order: [usize; 6],
+    /// The DOFs the plant's restoring moment holds ([`Allocation::set_restoring`]).
+    restoring: [bool; N],
 }
 
 impl<const N: usize, const M: usize> Allocation<N, M> {
@@ -264,6 +266,7 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             rank: full_rank,
             active: ctrl,
             keep_order: RANK_LOSS_PREFERENCE,
+            restoring: [false; N],
             thrusters,
         };
         a.refresh();
@@ -302,6 +305,7 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             order[k] = *i;
         }
         self.keep_order = order;
+        self.restoring = restoring;
     }
 
     /// The probing signal at the current step (N).
@@ -406,11 +410,9 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
                 rank_of(&working)
             };
             self.active = if self.rank < self.thrusters.n_controlled() && N == 6 {
-                crate::actuation::thrusters::spanned_dofs_in_order(
-                    &working,
-                    &self.keep_order,
-                    &ctrl,
-                )
+                use crate::actuation::thrusters::{drop_dragging_dofs, spanned_dofs_in_order};
+                let kept = spanned_dofs_in_order(&working, &self.keep_order, &ctrl);
+                drop_dragging_dofs(&working, kept, &ctrl, &self.keep_order, &self.restoring)
             } else {
                 ctrl
             };
@@ -981,6 +983,43 @@ mod tests {
         a.estimate.effectiveness[1] = 1.0;
         a.allocate(&tau, &lo, &hi);
         assert_eq!((a.active(), a.rank()), (&[true; 6], 6));
+    }
+
+    #[test]
+    fn a_diagonal_pair_lost_gives_up_surge_and_sway_together() {
+        // thrusters 1 and 3 lost: 0 and 2 are left, and they push surge and sway in a fixed
+        // proportion (X = Y) and yaw apart. The span keeps yaw and heave, then surge, and
+        // gives up sway; serving surge would push the given-up sway as hard (c = 1 ≥
+        // DRAG_SHARE), so surge is given up too. The attitude and heave stay.
+        let tau = SVector::<f64, 6>::from_column_slice(&[150.0, 10.0, 15.0, 2.0, -3.0, 20.0]);
+        let (lo, hi) = (SVector::repeat(-200.0), SVector::repeat(200.0));
+        for (lost, kept) in [
+            ([1, 3], [false, false, true, true, true, true]),
+            ([0, 2], [false, false, true, true, true, true]),
+            // an adjacent pair (0 and 1): surge goes with yaw; yaw is attitude and is kept
+            // although serving it drags surge, and sway drags nothing
+            ([0, 1], [false, true, true, true, true, true]),
+        ] {
+            let mut a = odin(AllocationConfig::constrained());
+            a.set_restoring([false, false, false, true, true, false]);
+            for j in lost {
+                a.estimate.effectiveness[j] = 0.0;
+            }
+            let out = a.allocate(&tau, &lo, &hi);
+            assert_eq!(a.active(), &kept, "lost {lost:?}");
+            assert_eq!(a.rank(), 5, "lost {lost:?}");
+            for (i, k) in kept.iter().enumerate() {
+                if !k {
+                    assert_eq!(out.unattainable[i], 0.0, "lost {lost:?}, DOF {i}");
+                }
+            }
+            // neither surge nor sway is pushed for the diagonal pairs: the two thrusters left
+            // only turn the vehicle (X = a (u0 - u2) = 0 for 1 and 3 lost)
+            if !kept[0] && !kept[1] {
+                let x = (a.thrusters.b * out.u)[0];
+                assert!(x.abs() < 1e-6, "lost {lost:?}: X = {x}");
+            }
+        }
     }
 
     #[test]
