@@ -432,6 +432,25 @@ def test_scaling_rule_is_identity_on_odin():
     assert st["t_final"] == pytest.approx(100.0)
 
 
+def test_thrust_feedback_by_name_gets_a_noise_relative_to_the_thrusters():
+    # a scenario that names the estimator and leaves its noise out gets 0.5 % of the
+    # thrusters' mean range, the rule of the scaled scenarios: the same run to the bit. With
+    # ODIN's absolute 1 N on the Heavy's 30.4 N thrusters, this fault-free run declared
+    # healthy thrusters lost (k_hat > 0.5 in 12 of 12 seeds, 5 capsized)
+    sc = vehicles.ellipse_scenario(vehicles.load_vehicle("bluerov2_heavy")).replace(
+        t_final=60.0)
+    assert sc.fault_estimation.noise_std == pytest.approx(0.152, rel=1e-12)
+    assert auvftc.scenario.presets()["thrust_noise_share"] == 0.005
+    by_name = auvftc.simulate(sc.robust("thruster_feedback"))
+    scaled = auvftc.simulate(sc)
+    for c in ("eta", "u", "k_hat"):
+        assert np.array_equal(by_name[c], scaled[c]), c
+    assert by_name.status == "finished" and np.max(by_name.k_hat) < 0.5
+    one_newton = auvftc.simulate(sc.replace(
+        fault_estimation=auvftc.FaultEstimation(kind="thruster_feedback", noise_std=1.0)))
+    assert np.max(one_newton.k_hat) > 0.5  # what the old absolute default did
+
+
 @pytest.mark.parametrize("name", sorted(vehicles.VEHICLE_SCENARIOS))
 def test_vehicle_scenarios_finish_in_region(name):
     """The scaled ellipse on BlueROV2 Heavy and RexROV, healthy and with a horizontal

@@ -800,7 +800,8 @@ class FaultEstimation(_Data):
 
     kind: "none" (the paper), "oracle" (the simulation's TRUE faults: an upper bound for
     studies, not an estimator), "thruster_feedback" (from each thruster's measured delivered
-    thrust, with noise_std (N) and delay (s); window (s) of the fit) or "motion" (from the
+    thrust, with noise_std (N; default 0.5 % of the thrusters' mean range, 1 N on ODIN's
+    200 N) and delay (s); window (s) of the fit) or "motion" (from the
     vehicle's motion alone, the current estimated with the model factor; window (s) of the
     hypotheses' fit, default 1; bias_window (s) of the slow bias, default 20; excitation:
     amplitude of the null-space probing signal as a fraction of the thrust limits, 0..0.5,

@@ -1081,6 +1081,8 @@ pub fn presets_json() -> String {
         },
         "current": CurrentParams::default(),
         "attitude_limits": AttitudeLimitsConfig::default(),
+        // the thrust sensor's default noise, a share of the thrusters' mean range
+        "thrust_noise_share": crate::estimation::THRUST_NOISE_SHARE,
         // the paper's trajectories (the defaults of the Python dataclasses), keyed by kind
         "trajectories": {
             "ellipse": Trajectory::paper_ellipse(),

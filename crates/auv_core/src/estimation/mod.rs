@@ -36,9 +36,11 @@ pub const LOST: f64 = 0.2;
 /// A lost thruster whose estimated thrust exceeds this fraction of its limit is stuck.
 pub const STUCK_FRACTION: f64 = 0.1;
 
-fn default_noise() -> f64 {
-    1.0
-}
+/// Default standard deviation of the thrust measurement, as a share of the thrusters' mean
+/// range max(|u_min|, u_max): 1 N on ODIN's 200 N (0.5 %), what an RPM-based thrust estimate
+/// of a healthy thruster gives. A fixed 1 N default on a 30 N thruster (BlueROV2 Heavy) is 3.3 %
+/// and reads as a fault: 12 false alarms in 12 fault-free runs.
+pub const THRUST_NOISE_SHARE: f64 = 0.005;
 fn default_delay() -> f64 {
     0.05
 }
@@ -55,6 +57,12 @@ fn default_excitation() -> f64 {
     0.1
 }
 
+/// The thrust sensor's default noise (N) for thrusters of range `u_ref` (N):
+/// [`THRUST_NOISE_SHARE`] × their mean range.
+pub fn default_thrust_noise<const M: usize>(u_ref: &SVector<f64, M>) -> f64 {
+    THRUST_NOISE_SHARE * (u_ref.sum() / M as f64)
+}
+
 /// Which fault estimator feeds the allocator, and its settings.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -66,9 +74,10 @@ pub enum FaultEstimationConfig {
     Oracle,
     /// From the thrusters' measured delivered thrust.
     ThrusterFeedback {
-        /// Standard deviation of the thrust measurement noise (N).
-        #[serde(default = "default_noise")]
-        noise_std: f64,
+        /// Standard deviation of the thrust measurement noise (N); `None` (left out):
+        /// [`THRUST_NOISE_SHARE`] of the thrusters' mean range.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        noise_std: Option<f64>,
         /// Measurement delay (s), rounded to whole control intervals.
         #[serde(default = "default_delay")]
         delay: f64,
@@ -112,10 +121,11 @@ impl FaultEstimationConfig {
         }
     }
 
-    /// The thruster-feedback estimator with its default settings (1 N noise, 0.05 s delay).
+    /// The thruster-feedback estimator with its default settings (noise relative to the
+    /// thrusters' range, [`THRUST_NOISE_SHARE`]; 0.05 s delay).
     pub fn thruster_feedback() -> Self {
         FaultEstimationConfig::ThrusterFeedback {
-            noise_std: default_noise(),
+            noise_std: None,
             delay: default_delay(),
             window: default_feedback_window(),
         }
@@ -139,7 +149,9 @@ impl FaultEstimationConfig {
                 delay,
                 window,
             } => {
-                check_non_negative("fault_estimation.noise_std", noise_std)?;
+                if let Some(noise_std) = noise_std {
+                    check_non_negative("fault_estimation.noise_std", noise_std)?;
+                }
                 check_non_negative("fault_estimation.delay", delay)?;
                 if delay / dt > 10_000.0 {
                     return Err(crate::AuvError::invalid(
@@ -512,6 +524,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> FaultEstimator<N, M, V> {
                 window,
             } => {
                 let d = (delay / dt).round() as usize;
+                let noise_std = noise_std.unwrap_or_else(|| default_thrust_noise(&u_ref));
                 FaultEstimator::Feedback {
                     sensor: ThrustSensor::new(d, noise_std, seeds::rng(seed, seeds::THRUST_SENSOR)),
                     fit: FeedbackEstimator::new(d, window, dt, u_ref, noise_std),
@@ -584,11 +597,21 @@ mod tests {
         assert_eq!(
             FaultEstimationConfig::thruster_feedback(),
             FaultEstimationConfig::ThrusterFeedback {
-                noise_std: 1.0,
+                noise_std: None,
                 delay: 0.05,
                 window: 0.2
             }
         );
+        // left out, the noise is 0.5 % of the mean range: 1 N on ODIN's 200 N, 0.152 N on the
+        // Heavy's 30.4 N, 10 N on RexROV's 2,000 N, the mean of mixed ranges
+        assert_eq!(THRUST_NOISE_SHARE, 0.005);
+        assert_eq!(default_thrust_noise(&SVector::<f64, 8>::repeat(200.0)), 1.0);
+        assert_eq!(
+            default_thrust_noise(&SVector::<f64, 8>::repeat(2000.0)),
+            10.0
+        );
+        let mixed = SVector::<f64, 2>::new(100.0, 300.0);
+        assert!((default_thrust_noise(&mixed) - 1.0).abs() < 1e-15);
         let motion = FaultEstimationConfig::motion();
         assert_eq!(
             motion,
@@ -602,7 +625,7 @@ mod tests {
         assert_eq!(FaultEstimationConfig::thruster_feedback().excitation(), 0.0);
         let err = |c: FaultEstimationConfig| c.validate(0.01).unwrap_err().to_string();
         let fb = |noise_std, delay, window| FaultEstimationConfig::ThrusterFeedback {
-            noise_std,
+            noise_std: Some(noise_std),
             delay,
             window,
         };
