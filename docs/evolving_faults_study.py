@@ -4,7 +4,8 @@
 
 ``runs`` growing draws and runs // 3 of each other family; ``--families growing`` and
 ``--estimators motion,thruster_feedback`` restrict the study (the draws stay those of the full
-study: every family is drawn, in order, from the same stream).
+study: every family is drawn, in order, from the same stream); ``thruster_feedback_probed`` is
+thruster feedback with the null-space probe of ``motion`` (``excitation`` 0.1).
 
 Three families on ``ellipse-case1`` with the robust guidance (120 s), each draw with the model
 factor U(0.5, 1.0) and the paper's current (a fresh current seed):
@@ -36,7 +37,11 @@ import auvftc
 from auvftc import Eq26, Eq27, Intermittent, TotalFailure
 
 ESTIMATORS = {"motion": "motion", "thruster_feedback": "thruster_feedback",
+              "thruster_feedback, probed (excitation 0.1)": "thruster_feedback_probed",
               "ORACLE (true faults, upper bound)": "oracle"}
+#: The estimator settings behind a key of ESTIMATORS that is not a plain kind.
+SETTINGS = {"thruster_feedback_probed": auvftc.FaultEstimation(kind="thruster_feedback",
+                                                               excitation=0.1)}
 FAMILIES = ("growing", "eq26", "concurrent", "intermittent")
 
 
@@ -94,7 +99,8 @@ longest_run = _sibling("ftc_studies").longest_run
 
 def one(job):
     est, (fam, i, fields, faults, onset) = job
-    sc = auvftc.paper_scenario("ellipse-case1").robust(est).replace(t_final=120.0, **fields)
+    sc = auvftc.paper_scenario("ellipse-case1").robust(SETTINGS.get(est, est)).replace(
+        t_final=120.0, **fields)
     for th, p in faults:
         sc = sc.with_fault(th, p)
     r = auvftc.simulate(sc)

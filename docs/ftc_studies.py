@@ -59,8 +59,12 @@ def longest_run(mask: np.ndarray) -> int:
 
 
 #: Estimators of the detection study: name -> fault_estimation ("motion" probes at 10 % of
-#: the limits by default; the last row turns the probe off).
-DETECTORS = {"thruster_feedback": "thruster_feedback", "motion": "motion",
+#: the limits by default, "thruster_feedback" only when asked; the last row turns motion's
+#: probe off).
+DETECTORS = {"thruster_feedback": "thruster_feedback",
+             "thruster_feedback, probed (excitation 0.1)":
+                 auvftc.FaultEstimation(kind="thruster_feedback", excitation=0.1),
+             "motion": "motion",
              "motion without the probe (excitation=0)":
                  auvftc.FaultEstimation(kind="motion", excitation=0.0)}
 

@@ -42,3 +42,26 @@ def test_a_small_fresh_seed_study_succeeds_without_blaming_a_healthy_thruster():
     for job in jobs:
         est, fam, ok, div, cap, blamed, _ = study.one(job)
         assert ok and not div and not cap and not blamed, (fam, job[1])
+
+
+def test_the_probe_lets_thrust_feedback_read_a_small_loss_on_a_lightly_loaded_thruster():
+    """A growing loss on vertical thruster 4, which carries a few newtons of its 200 N: at
+    onset + 15 s the thrust it lost is below the 1 N sensor noise, and thruster feedback
+    without the probe leaves k_hat at 0 (0.22 off the true loss). With the null-space probe
+    (``excitation=0.1``, the motion estimator's default) the thruster carries the probe's
+    thrust, the loss shows in its measurement, and k_hat is within 0.05; both runs succeed."""
+    sc = auvftc.paper_scenario("ellipse-case1").replace(
+        t_final=120.0, uncertainty=0.775, seed=1556667897).with_fault(
+        4, auvftc.Eq27(onset=45.7, final=0.73, tau=42.4))
+    k = None
+    errs = {}
+    for exc in (0.0, 0.1):
+        r = auvftc.simulate(sc.robust(auvftc.FaultEstimation(kind="thruster_feedback",
+                                                             excitation=exc)))
+        assert r.finished and r.summary["z1_recovered"] and r.summary["e_recovered"], exc
+        k = int(np.searchsorted(r.t, 45.7 + 15.0))
+        errs[exc] = abs(r.k_hat[k, 4] - r.K[k, 4])
+        healthy = [j for j in range(8) if j != 4]
+        assert r.k_hat[:, healthy].max() < 0.3, exc
+    assert r.K[k, 4] > 0.2  # the loss is well under way
+    assert errs[0.0] > 0.15 and errs[0.1] < 0.05, errs

@@ -60,6 +60,10 @@ def test_names_tables_and_toml_round_trip(case1, tmp_path):
     fb = case1.replace(fault_estimation=FaultEstimation(kind="thruster_feedback", delay=0.1))
     assert auvftc.Scenario.from_dict(fb.to_dict()) == fb
     fb.validate()
+    probed = case1.replace(fault_estimation=FaultEstimation(kind="thruster_feedback",
+                                                            excitation=0.1))
+    assert auvftc.Scenario.from_dict(probed.to_dict()) == probed
+    probed.validate()
 
 
 @pytest.mark.parametrize("change, name", [
@@ -67,6 +71,8 @@ def test_names_tables_and_toml_round_trip(case1, tmp_path):
     (dict(fault_estimation="psychic"), "fault_estimation.kind"),
     (dict(guidance="fast"), "guidance"),
     (dict(fault_estimation=FaultEstimation(kind="motion", excitation=0.9)),
+     "fault_estimation.excitation"),
+    (dict(fault_estimation=FaultEstimation(kind="thruster_feedback", excitation=-0.1)),
      "fault_estimation.excitation"),
     (dict(fault_estimation=dict(kind="motion", delay=0.1)), "fault_estimation.delay"),
     (dict(allocation=Allocation(wrench_weights=[1.0, 2.0])), "allocation.wrench_weights"),

@@ -151,6 +151,9 @@ def bench_pipelines(sc: Scenario, repeats: int) -> dict[str, float]:
     out["constrained+motion without probe"] = steps_per_s(sc.robust().replace(
         allocation="constrained",
         fault_estimation=FaultEstimation(kind="motion", excitation=0.0)))
+    # thruster feedback with the same probe (off by default for it)
+    out["constrained+thruster_feedback with probe"] = steps_per_s(sc.robust(
+        FaultEstimation(kind="thruster_feedback", excitation=0.1)))
     # sensing: the ODIN kit (AHRS, gyros, DVL, depth, USBL) and the navigation filter in the
     # loop, with each estimator (docs/sensors.md)
     out["constrained+thruster_feedback+odin sensors and filter"] = steps_per_s(

@@ -801,7 +801,8 @@ class FaultEstimation(_Data):
     kind: "none" (the paper), "oracle" (the simulation's TRUE faults: an upper bound for
     studies, not an estimator), "thruster_feedback" (from each thruster's measured delivered
     thrust, with noise_std (N; default 0.5 % of the thrusters' mean range, 1 N on ODIN's
-    200 N) and delay (s); window (s) of the fit) or "motion" (from the
+    200 N) and delay (s); window (s) of the fit; excitation: the probing signal below, default
+    0 here) or "motion" (from the
     vehicle's motion alone, the current estimated with the model factor; window (s) of the
     hypotheses' fit, default 1; bias_window (s) of the slow bias, default 20; excitation:
     amplitude of the null-space probing signal as a fraction of the thrust limits, 0..0.5,
@@ -825,7 +826,8 @@ class FaultEstimation(_Data):
     def __post_init__(self) -> None:
         super().__post_init__()
         _check_choice("fault_estimation.kind", self.kind, self.KINDS)
-        allowed = {"none": (), "oracle": (), "thruster_feedback": ("window", "noise_std", "delay"),
+        allowed = {"none": (), "oracle": (),
+                   "thruster_feedback": ("window", "noise_std", "delay", "excitation"),
                    "motion": ("window", "bias_window", "excitation")}[self.kind]
         for f in ("window", "bias_window", "noise_std", "delay", "excitation"):
             if getattr(self, f) is not None and f not in allowed:

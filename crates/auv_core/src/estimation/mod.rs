@@ -63,6 +63,10 @@ pub fn default_thrust_noise<const M: usize>(u_ref: &SVector<f64, M>) -> f64 {
     THRUST_NOISE_SHARE * (u_ref.sum() / M as f64)
 }
 
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
 /// Which fault estimator feeds the allocator, and its settings.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -84,6 +88,11 @@ pub enum FaultEstimationConfig {
         /// Forgetting time constant of the fit (s).
         #[serde(default = "default_feedback_window")]
         window: f64,
+        /// Amplitude of the null-space probing signal, as a fraction of each thruster's limit
+        /// (default 0: none), as for `Motion`: a lightly loaded thruster's partial loss is then
+        /// seen in its measured thrust.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        excitation: f64,
     },
     /// From the vehicle's motion alone.
     Motion {
@@ -116,7 +125,8 @@ impl FaultEstimationConfig {
     /// Amplitude of the probing signal the allocator should add (fraction of the limits).
     pub fn excitation(&self) -> f64 {
         match self {
-            FaultEstimationConfig::Motion { excitation, .. } => *excitation,
+            FaultEstimationConfig::Motion { excitation, .. }
+            | FaultEstimationConfig::ThrusterFeedback { excitation, .. } => *excitation,
             _ => 0.0,
         }
     }
@@ -128,6 +138,7 @@ impl FaultEstimationConfig {
             noise_std: None,
             delay: default_delay(),
             window: default_feedback_window(),
+            excitation: 0.0,
         }
     }
 
@@ -148,10 +159,12 @@ impl FaultEstimationConfig {
                 noise_std,
                 delay,
                 window,
+                excitation,
             } => {
                 if let Some(noise_std) = noise_std {
                     check_non_negative("fault_estimation.noise_std", noise_std)?;
                 }
+                check_excitation(excitation)?;
                 check_non_negative("fault_estimation.delay", delay)?;
                 if delay / dt > 10_000.0 {
                     return Err(crate::AuvError::invalid(
@@ -169,17 +182,22 @@ impl FaultEstimationConfig {
             } => {
                 check_positive("fault_estimation.window", window)?;
                 check_positive("fault_estimation.bias_window", bias_window)?;
-                if !(0.0..=0.5).contains(&excitation) {
-                    return Err(crate::AuvError::invalid(
-                        "fault_estimation.excitation",
-                        excitation,
-                        "a fraction of the thrust limit in [0, 0.5]",
-                    ));
-                }
-                Ok(())
+                check_excitation(excitation)
             }
         }
     }
+}
+
+/// The probing signal's amplitude: a fraction of the thrust limit in [0, 0.5].
+fn check_excitation(excitation: f64) -> Result<()> {
+    if !(0.0..=0.5).contains(&excitation) {
+        return Err(crate::AuvError::invalid(
+            "fault_estimation.excitation",
+            excitation,
+            "a fraction of the thrust limit in [0, 0.5]",
+        ));
+    }
+    Ok(())
 }
 
 /// What is believed of each thruster.
@@ -522,6 +540,7 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> FaultEstimator<N, M, V> {
                 noise_std,
                 delay,
                 window,
+                ..
             } => {
                 let d = (delay / dt).round() as usize;
                 let noise_std = noise_std.unwrap_or_else(|| default_thrust_noise(&u_ref));
@@ -599,7 +618,8 @@ mod tests {
             FaultEstimationConfig::ThrusterFeedback {
                 noise_std: None,
                 delay: 0.05,
-                window: 0.2
+                window: 0.2,
+                excitation: 0.0
             }
         );
         // left out, the noise is 0.5 % of the mean range: 1 N on ODIN's 200 N, 0.152 N on the
@@ -628,6 +648,7 @@ mod tests {
             noise_std: Some(noise_std),
             delay,
             window,
+            excitation: 0.0,
         };
         let mo = |window, bias_window, excitation| FaultEstimationConfig::Motion {
             window,
@@ -645,6 +666,13 @@ mod tests {
         }
         for bad in [-0.01, 0.51, f64::NAN] {
             assert!(err(mo(1.0, 20.0, bad)).contains("fault_estimation.excitation"));
+            let probed = FaultEstimationConfig::ThrusterFeedback {
+                noise_std: None,
+                delay: 0.05,
+                window: 0.2,
+                excitation: bad,
+            };
+            assert!(err(probed).contains("fault_estimation.excitation"));
         }
         assert!(err(mo(0.0, 20.0, 0.1)).contains("fault_estimation.window"));
         assert!(err(mo(1.0, 0.0, 0.1)).contains("fault_estimation.bias_window"));
