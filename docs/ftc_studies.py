@@ -2,8 +2,9 @@
 
     python docs/ftc_studies.py detection [runs]   # false alarms and isolation times
     python docs/ftc_studies.py double [runs]      # rank-preserving double total failures
-    python docs/ftc_studies.py vehicles [runs]    # motion's false alarms and isolation times
-                                                  # on BlueROV2 Heavy and RexROV
+    python docs/ftc_studies.py vehicles [runs] [estimator]
+                                      # false alarms and isolation times on BlueROV2 Heavy and
+                                      # RexROV (motion; thruster_feedback[_probed])
 """
 
 from __future__ import annotations
@@ -100,18 +101,27 @@ def detection(n: int = 200, seed: int = 5):
             for name, est in DETECTORS.items()}
 
 
-def vehicle_detection(n: int = 100, seed: int = 5):
-    """`motion` (its defaults) on the preset vehicles' scaled ellipse (docs/vehicles.md),
-    `detection_runs` with the onsets scaled to the vehicle's time. Returns {vehicle:
-    (false-alarm rate, isolation times (s, inf if never), time scale)}."""
+#: Estimators of `vehicle_detection` by name (thruster feedback with the scaled noise, which
+#: is its default; "_probed": with the null-space probe).
+VEHICLE_DETECTORS = {"motion": "motion", "thruster_feedback": "thruster_feedback",
+                     "thruster_feedback_probed":
+                         auvftc.FaultEstimation(kind="thruster_feedback", excitation=0.1)}
+
+
+def vehicle_detection(n: int = 100, seed: int = 5, estimator: str = "motion"):
+    """`estimator` (a key of VEHICLE_DETECTORS; `motion` with its defaults) on the preset
+    vehicles' scaled ellipse (docs/vehicles.md), `detection_runs` with the onsets scaled to the
+    vehicle's time. Returns {vehicle: (false-alarm rate, isolation times (s, inf if never),
+    time scale)}."""
     from auvftc import vehicles
 
     out = {}
     for name in ("bluerov2_heavy", "rexrov"):
         m = vehicles.load_vehicle(name)
         ts = vehicles.scaled_settings(m)["similarity"].time
-        base = vehicles.ellipse_scenario(m).replace(t_final=120.0 * ts, allocation="constrained",
-                                                    fault_estimation="motion")
+        base = vehicles.ellipse_scenario(m).replace(
+            t_final=120.0 * ts, allocation="constrained",
+            fault_estimation=VEHICLE_DETECTORS[estimator])
         fa, iso, _ = detection_runs(base, n, seed, ts)
         out[m.name] = (fa, iso, ts)
     return out
@@ -140,10 +150,12 @@ def main() -> None:
             print(f"| {cname} | {100 * ok / m:.1f} % | {100 * div / m:.1f} % | {m} |")
         return
     if len(sys.argv) > 1 and sys.argv[1] == "vehicles":
+        # python docs/ftc_studies.py vehicles [runs] [motion|thruster_feedback|..._probed]
         n = int(sys.argv[2]) if len(sys.argv) > 2 else 100
-        print("| vehicle | fault-free runs with a false alarm | isolation of a total failure: "
-              "median / p95 / never |\n|---|---|---|")
-        for v, (fa, iso, _) in vehicle_detection(n).items():
+        est = sys.argv[3] if len(sys.argv) > 3 else "motion"
+        print(f"{est}:\n| vehicle | fault-free runs with a false alarm | isolation of a total "
+              "failure: median / p95 / never |\n|---|---|---|")
+        for v, (fa, iso, _) in vehicle_detection(n, estimator=est).items():
             fin = iso[np.isfinite(iso)]
             print(f"| {v} | {100 * fa:.1f} % of {n} | {np.median(fin):.2f} s / "
                   f"{np.percentile(fin, 95):.2f} s / {np.count_nonzero(~np.isfinite(iso))} |")
