@@ -8,6 +8,8 @@
     python docs/sensing_study.py fault-sweep [N]    # single-fault sweep, N runs a cell (5)
     python docs/sensing_study.py vehicles [N]       # BlueROV2 Heavy, RexROV with own kits (50)
     python docs/sensing_study.py isolations [N]     # sensors isolated in fault-free runs (50)
+    python docs/sensing_study.py detection [N]      # thruster-fault detection on the ODIN kit
+                                                    # (300; docs/ftc_studies.py's draws, seed 5)
 
 A third argument sets the study seed (default 2026), e.g. `vehicles 100 7`.
 
@@ -125,6 +127,24 @@ def main(argv: list) -> None:
         for v in ("bluerov2_heavy", "rexrov"):
             isolations(f"{v}, its own kit", vehicles.ellipse_scenario(v).with_sensors(
                 auvftc.Sensors.preset(v)), n)
+        return
+    if study == "detection":
+        # docs/ftc.md's detection study (false alarms on fault-free runs, isolation of one
+        # total failure) on the ODIN kit, each estimator; its draws (seed 5), not SEED
+        import importlib.util
+        from pathlib import Path
+
+        spec = importlib.util.spec_from_file_location(
+            "ftc_studies", Path(__file__).with_name("ftc_studies.py"))
+        assert spec is not None and spec.loader is not None
+        F = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(F)
+        n = int(argv[2]) if len(argv) > 2 else 300
+        kit = auvftc.paper_scenario("ellipse-case1").robust().replace(
+            t_final=120.0).with_sensors("odin")
+        print(F.detection_table({f"{k}, ODIN kit": F.detection_runs(
+            kit.replace(fault_estimation=e), n, 5) for k, e in F.DETECTORS.items()
+            if "without" not in k}))
         return
     if study != "fault-sweep":
         print(HEADER)
