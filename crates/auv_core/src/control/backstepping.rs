@@ -524,7 +524,10 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             let u_clip = u_star.zip_zip_map(&lo, &hi, |x, l, h| x.max(l).min(h));
             let lost = self.thrusters.b * (u_star - u_clip);
             let degraded = lost.iter().any(|x| *x != 0.0);
-            let (law_final, eta_d_adj) = if st.adjust {
+            // without a clipped thruster (about 99 % of the paper's steps) the shift is zero and
+            // the second evaluation would repeat the first: skipped (the same values; only the
+            // sign of a zero sum can differ from adding the zero shift)
+            let (law_final, eta_d_adj) = if st.adjust && u_clip != u_star {
                 // Eq. 24: η'_d = η_d + (ω_n² J^T M̂_η)⁻¹ B u*(δ(u*) − 1) = η_d + J M̂⁻¹ B (clip(u*) − u*) / ω_n²
                 let shift_acc = jmul(&j, &(self.minv_b * (u_clip - u_star)));
                 let eta_d_adj = eta_d + shift_acc / wn2;
