@@ -186,15 +186,11 @@ pub struct Backstepping<const N: usize, const M: usize, V: Vehicle<N>> {
     tube: bool,
 }
 
-/// A x for an N×N matrix A given by its entries `a(i, k)`, with the bits of nalgebra's dense
-/// product `A * x` (column by column from the first: y = ((A₀ x₀ + A₁ x₁) + …) + A₅ x₅). For
-/// N = 6, A must be block diagonal with off-diagonal 3×3 blocks of +0 (J and J⁻¹ of Eq. 1,
-/// their transposes and |·|), and those blocks' products are not formed: in the dense sum a
-/// row of the upper block adds (+0)·x₃, (+0)·x₄, (+0)·x₅ after its three terms s, and
-/// ((s + t₃) + t₄) + t₅ = s + ((t₃ + t₄) + t₅) for t_k ∈ {+0, −0, NaN}, so the zeros' sum is
-/// formed once per product; a row of the lower block starts from (+0)·x₀ + (+0)·x₁ + (+0)·x₂,
-/// also formed once. Same bits for every x (signed zeros and non-finite entries included):
-/// 24 multiplications and 22 additions instead of 36 and 30.
+/// A x for an N×N matrix A given by its entries `a(i, k)`. For N = 6, A must be block
+/// diagonal with off-diagonal 3×3 blocks of zeros (J and J⁻¹ of Eq. 1, their transposes and
+/// |·|), whose products are not formed: 18 multiplications and 12 additions instead of 36
+/// and 30, the values of the dense product (whose extra terms are zeros) for finite x; a
+/// non-finite entry of x stays in its own block.
 #[inline(always)]
 fn block_mul<const N: usize>(
     a: impl Fn(usize, usize) -> f64,
@@ -211,44 +207,65 @@ fn block_mul<const N: usize>(
         }
         return y;
     }
-    let t: [f64; 6] = std::array::from_fn(|k| 0.0 * x[k]);
-    let hi = (t[3] + t[4]) + t[5];
-    let lo = (t[0] + t[1]) + t[2];
     for i in 0..3 {
-        y[i] = ((a(i, 0) * x[0] + a(i, 1) * x[1]) + a(i, 2) * x[2]) + hi;
+        y[i] = (a(i, 0) * x[0] + a(i, 1) * x[1]) + a(i, 2) * x[2];
     }
     for i in 3..6 {
-        y[i] = ((lo + a(i, 3) * x[3]) + a(i, 4) * x[4]) + a(i, 5) * x[5];
+        y[i] = (a(i, 3) * x[3] + a(i, 4) * x[4]) + a(i, 5) * x[5];
     }
     y
 }
 
-/// J x for J (or J⁻¹) of Eq. 1 ([`block_mul`]: nalgebra's bits).
+/// J x for J (or J⁻¹) of Eq. 1 ([`block_mul`]).
 #[inline(always)]
 fn jmul<const N: usize>(j: &SMatrix<f64, N, N>, x: &SVector<f64, N>) -> SVector<f64, N> {
     debug_assert!(is_block_diagonal(j));
     block_mul(|i, k| j[(i, k)], x)
 }
 
-/// Jᵀ x for J (or J⁻¹) of Eq. 1 ([`block_mul`]: the bits of `j.transpose() * x`).
+/// Jᵀ x for J (or J⁻¹) of Eq. 1 ([`block_mul`]).
 #[inline(always)]
 fn jtmul<const N: usize>(j: &SMatrix<f64, N, N>, x: &SVector<f64, N>) -> SVector<f64, N> {
     debug_assert!(is_block_diagonal(j));
     block_mul(|i, k| j[(k, i)], x)
 }
 
-/// Row i of `a` dotted with row i of `b`, with the bits of nalgebra's
-/// `a.row(i).dot(&b.row(i))`: for a 1×N view nalgebra sums column by column from +0, adding
-/// each column's (zero) eight accumulators (+0) before its one product; a sum that starts at
-/// +0 is never −0, so those additions are the identity, and the dot product is
-/// (((+0 + a_i0 b_i0) + a_i1 b_i1) + …).
+/// The diagonal of J A Jᵀ for J of Eq. 1 (block diagonal, [`block_mul`]) and a symmetric
+/// or general A: (J A Jᵀ)_ii = J_i· A J_i·ᵀ with J_i· nonzero in its own block only, so for
+/// N = 6 each entry takes A's diagonal 3×3 block of that row (9 + 3 multiplications per
+/// entry instead of J A by columns and a dot product of full rows).
 #[inline(always)]
-fn row_dot<const N: usize>(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, N>, i: usize) -> f64 {
-    let mut r = 0.0;
-    for k in 0..N {
-        r += a[(i, k)] * b[(i, k)];
+fn j_a_jt_diag<const N: usize>(j: &SMatrix<f64, N, N>, a: &SMatrix<f64, N, N>) -> SVector<f64, N> {
+    let mut d = SVector::<f64, N>::zeros();
+    if N != 6 {
+        let ja = j * a;
+        for i in 0..N {
+            d[i] = ja.row(i).dot(&j.row(i));
+        }
+        return d;
     }
-    r
+    for i in 0..6 {
+        let o = if i < 3 { 0 } else { 3 };
+        let mut r = 0.0;
+        for l in 0..3 {
+            let al = (a[(o, o + l)] * j[(i, o)] + a[(o + 1, o + l)] * j[(i, o + 1)])
+                + a[(o + 2, o + l)] * j[(i, o + 2)];
+            r += j[(i, o + l)] * al;
+        }
+        d[i] = r;
+    }
+    d
+}
+
+/// tanh x, without the call for x = +0 (inside the dead zones, most DOFs at most steps):
+/// tanh(+0) = +0, the same bits.
+#[inline(always)]
+fn tanh0(x: f64) -> f64 {
+    if x.to_bits() == 0 {
+        x
+    } else {
+        x.tanh()
+    }
 }
 
 /// Whether the off-diagonal 3×3 blocks of a 6×6 matrix are +0 (any other size: true).
@@ -474,8 +491,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
         for i in 0..N {
             let d = z2l[i].abs() - self.eps2[i];
             let sig = self.sigma[i].max(1e-6);
-            psi[i] = z2l[i].signum() * (d.max(0.0) / sig).tanh();
-            g_adapt[i] = ((d - 0.5 * sig).max(0.0) / sig).tanh();
+            psi[i] = z2l[i].signum() * tanh0(d.max(0.0) / sig);
+            g_adapt[i] = tanh0((d - 0.5 * sig).max(0.0) / sig);
         }
         let active = *alloc.active();
         if active.iter().any(|a| !*a) {
@@ -606,13 +623,9 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> Controller<N, M, V> for Back
             }
             FaultCompensation::AppliedBound => {
                 // only the diagonal of M̂_η⁻¹ = J M̂⁻¹ J^T is needed: (J M̂⁻¹ J^T)_ii = J_i· M̂⁻¹ J_i·^T
-                let minv = self.nominal.mass_inv();
-                let jm = SMatrix::<f64, N, N>::from_columns(&std::array::from_fn::<_, N, _>(|k| {
-                    jmul(&j, &minv.column(k).into_owned())
-                }));
+                let m_eta_inv = j_a_jt_diag(&j, self.nominal.mass_inv());
                 for i in 0..N {
-                    let m_eta_inv_ii = row_dot(&jm, &j, i);
-                    let drive = g_adapt[i] * phi_eta[i] * m_eta_inv_ii;
+                    let drive = g_adapt[i] * phi_eta[i] * m_eta_inv[i];
                     let r = self.rho_hat[3][i]
                         + dt * (gm[3][i] * drive - st.rho3_leak * self.rho_hat[3][i]);
                     self.rho_hat[3][i] = r.clamp(0.0, st.rho3_max);
@@ -639,26 +652,19 @@ mod tests {
     use crate::allocation::AllocationConfig;
     use crate::vehicle::{Fossen6, Yaw1};
 
-    /// The law's block products of J and J⁻¹ ([`block_mul`]) give the bits of nalgebra's
-    /// dense products, J x, Jᵀ x, |J⁻ᵀ| x and J M̂⁻¹, for random attitudes and vectors, with
-    /// signed zeros, infinities and NaN among the entries, and for the level attitude (exact
-    /// zeros in J).
+    /// The law's block products of J and J⁻¹ ([`block_mul`]) give nalgebra's dense products,
+    /// J x, Jᵀ x and |J⁻ᵀ| x, to rounding (1e-15 of the products' scale) for random attitudes
+    /// and vectors and for the level attitude (exact zeros in J); an infinity or NaN in x
+    /// reaches every row of its block; the diagonal of J M̂⁻¹ Jᵀ ([`j_a_jt_diag`]) is that of
+    /// the dense product to rounding, for M̂⁻¹ and for a general (asymmetric) matrix. A
+    /// product with a wrong index is off by far more.
     #[test]
-    fn block_products_give_the_dense_products_bits() {
+    fn block_products_give_the_dense_products() {
         let v = Fossen6::odin();
         let mut rnd = crate::testing::xorshift(0x2545_f491_4f6c_dd1du64);
-        let same = |a: &SVector<f64, 6>, b: &SVector<f64, 6>| {
-            (0..6).all(|i| a[i].to_bits() == b[i].to_bits() || (a[i].is_nan() && b[i].is_nan()))
+        let close = |a: &SVector<f64, 6>, b: &SVector<f64, 6>, scale: f64| {
+            (0..6).all(|i| (a[i] - b[i]).abs() <= 1e-15 * scale)
         };
-        let specials = [
-            0.0,
-            -0.0,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-            1e-300,
-            -2.5,
-        ];
         for case in 0..2000 {
             let eta = if case % 10 == 0 {
                 SVector::<f64, 6>::zeros()
@@ -674,53 +680,59 @@ mod tests {
             let nu = SVector::<f64, 6>::from_fn(|_, _| rnd(-1.0, 1.0));
             let (j, j_inv, _, _) = v.J_all_forces(&eta, &nu).unwrap();
             assert!(is_block_diagonal(&j) && is_block_diagonal(&j_inv));
-            let mut x = SVector::<f64, 6>::from_fn(|_, _| rnd(-3.0, 3.0));
-            if case % 2 == 1 {
-                for xi in x.iter_mut() {
-                    if rnd(0.0, 1.0) < 0.4 {
-                        *xi = specials
-                            [(rnd(0.0, 1.0) * specials.len() as f64) as usize % specials.len()];
-                    }
-                }
-            }
+            let x = SVector::<f64, 6>::from_fn(|_, _| rnd(-3.0, 3.0));
             for m in [&j, &j_inv] {
-                assert!(same(&jmul(m, &x), &(m * x)), "{case}: J x {x}");
+                let scale = m.abs().max() * x.amax();
+                assert!(close(&jmul(m, &x), &(m * x), scale), "{case}: J x {x}");
                 assert!(
-                    same(&jtmul(m, &x), &(m.transpose() * x)),
+                    close(&jtmul(m, &x), &(m.transpose() * x), scale),
                     "{case}: Jᵀ x {x}"
                 );
                 let abs_t = block_mul(|i, k| m[(k, i)].abs(), &x);
                 assert!(
-                    same(&abs_t, &(m.transpose().abs() * x)),
+                    close(&abs_t, &(m.transpose().abs() * x), scale),
                     "{case}: |Jᵀ| x {x}"
                 );
+                // a non-finite entry reaches its block's rows
+                let mut xn = x;
+                xn[case % 6] = if case % 3 == 0 {
+                    f64::NAN
+                } else {
+                    f64::INFINITY
+                };
+                let y = jmul(m, &xn);
+                let blk = if case % 6 < 3 { 0..3 } else { 3..6 };
+                assert!(blk
+                    .clone()
+                    .all(|i| !y[i].is_finite() || m[(i, case % 6)] == 0.0));
             }
             let minv = v.mass_inv();
-            for k in 0..6 {
-                let col = jmul(&j, &minv.column(k).into_owned());
+            let general = SMatrix::<f64, 6, 6>::from_fn(|_, _| rnd(-2.0, 2.0));
+            for a in [minv, &general] {
+                let want = (j * a * j.transpose()).diagonal();
+                let scale = a.abs().max() * j.abs().max().powi(2);
                 assert!(
-                    same(&col, &(j * minv).column(k).into_owned()),
-                    "{case}: J M⁻¹"
-                );
-            }
-            // the rows' dot product (with special values in one of the matrices)
-            let mut jm = j * minv;
-            if case % 2 == 1 {
-                jm[(case % 6, (case / 6) % 6)] = specials[case % specials.len()];
-                jm[((case / 3) % 6, case % 6)] = -0.0;
-            }
-            for i in 0..6 {
-                let (a, b) = (row_dot(&jm, &j, i), jm.row(i).dot(&j.row(i)));
-                assert!(
-                    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
-                    "{case}"
+                    close(&j_a_jt_diag(&j, a), &want, 6.0 * scale),
+                    "{case}: J A Jᵀ"
                 );
             }
         }
+        // a wrong formula is far off: the transpose's product instead of the product
+        let (j, _, _, _) = v
+            .J_all_forces(
+                &SVector::<f64, 6>::new(0.0, 0.0, 0.0, 0.3, -0.2, 1.0),
+                &SVector::zeros(),
+            )
+            .unwrap();
+        let x = SVector::<f64, 6>::new(1.0, -2.0, 0.5, 0.3, 0.1, -0.4);
+        assert!((jmul(&j, &x) - j.transpose() * x).amax() > 0.1);
+        assert!((jmul(&j, &x) - j * x).amax() < 1e-15);
         // another size: the dense product itself
         let a = SMatrix::<f64, 1, 1>::new(-0.7);
         let x = SVector::<f64, 1>::new(-0.0);
         assert_eq!(jmul(&a, &x)[0].to_bits(), (a * x)[0].to_bits());
+        let d = j_a_jt_diag(&a, &SMatrix::<f64, 1, 1>::new(2.0));
+        assert!((d[0] - 0.98).abs() < 1e-15);
     }
 
     /// P_n(z) of Eq. 3, typed again: e^{k(|z|−ε)} (|z|−ε)ⁿ / n! outside the region, 0 inside.
