@@ -210,18 +210,29 @@ pub fn mul6(m: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
     Vector6::from(y)
 }
 
-/// M x for a 6×6 M whose off-diagonal entries are +0 (`d` its diagonal), with the bits of
-/// [`mul6`]: the dense sum adds (+0)·x_j, ±0 for a finite x_j, to the one product d_i x_i,
-/// which leaves it unchanged unless it is itself 0; so where every x_j is finite and every
-/// d_i x_i ≠ 0 the products are the result, and otherwise the dense product is taken.
+/// M x for a 6×6 M whose off-diagonal entries are +0 (`d` its diagonal; `m` is M): one
+/// product per DOF, the dense product's values for finite x (its other terms are zeros; a
+/// non-finite x_j stays in its own row).
 #[inline(always)]
-pub fn diag_mul6(d: &Vector6<f64>, m: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
-    let p = d.component_mul(x);
-    if x.iter().all(|v| v.is_finite()) && p.iter().all(|v| *v != 0.0) {
-        p
-    } else {
-        mul6(m, x)
-    }
+pub fn diag_mul6(d: &Vector6<f64>, _m: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
+    d.component_mul(x)
+}
+
+/// M_RB ν for M_RB = [[m I, −m S(r_g)], [m S(r_g), I_o]] (Eq. 3.44 of Fossen 2011) from
+/// m, m r_g and I_o: [m ν₁ − (m r_g) × ν₂, (m r_g) × ν₁ + I_o ν₂], 24 multiplications
+/// instead of the dense product's 36 (the same values to rounding).
+#[inline(always)]
+fn m_rb_mul(
+    mass: f64,
+    mr_g: &Vector3<f64>,
+    inertia: &Matrix3<f64>,
+    nu: &Vector6<f64>,
+) -> Vector6<f64> {
+    let nu1 = Vector3::new(nu[0], nu[1], nu[2]);
+    let nu2 = Vector3::new(nu[3], nu[4], nu[5]);
+    let top = nu1 * mass - mr_g.cross(&nu2);
+    let bot = mr_g.cross(&nu1) + inertia * nu2;
+    Vector6::new(top[0], top[1], top[2], bot[0], bot[1], bot[2])
 }
 
 #[inline(always)]
@@ -342,6 +353,9 @@ pub struct Fossen6 {
     g_coef: [f64; 4],
     /// M_A's diagonal when its off-diagonal entries are all +0 ([`diag_mul6`]).
     m_a_diag: Option<Vector6<f64>>,
+    /// m r_g and I_o, for M_RB ν ([`m_rb_mul`]).
+    mr_g: Vector3<f64>,
+    inertia: Matrix3<f64>,
 }
 
 impl Fossen6 {
@@ -394,6 +408,8 @@ impl Fossen6 {
         Ok(Fossen6 {
             g_coef,
             m_a_diag,
+            mr_g: r_g * p.mass,
+            inertia,
             m_rb,
             m_a,
             m,
@@ -451,7 +467,8 @@ impl Fossen6 {
             Some(d) => diag_mul6(d, &self.m_a, nu_r),
             None => mul6(&self.m_a, nu_r),
         };
-        m2c_times(&self.m_rb, nu) + m2c_times_of(&ma_nu, nu_r) + damping + g
+        let mrb_nu = m_rb_mul(self.params.mass, &self.mr_g, &self.inertia, nu);
+        m2c_times_of(&mrb_nu, nu) + m2c_times_of(&ma_nu, nu_r) + damping + g
     }
 
     /// g(η) (Fossen 2011, Eq. 4.6).
@@ -672,7 +689,8 @@ impl Vehicle<1> for Yaw1 {
 mod tests {
     use super::*;
 
-    /// mul6 is nalgebra's M x to the bit; the controller's and the motion estimator's shared
+    /// mul6 is nalgebra's M x to the bit, the diagonal and M_RB products the dense ones' values
+    /// (to rounding for M_RB); the controller's and the motion estimator's shared
     /// trigonometry gives the bits of the separate calls.
     #[test]
     fn shared_forms_give_the_same_bits() {
@@ -698,9 +716,20 @@ mod tests {
             for (dd, xx) in [(d, x), (d, xs), (Vector6::repeat(1.5), x)] {
                 let m = Matrix6::from_diagonal(&dd);
                 let (a, b) = (diag_mul6(&dd, &m, &xx), mul6(&m, &xx));
-                assert!((0..6)
-                    .all(|i| a[i].to_bits() == b[i].to_bits() || (a[i].is_nan() && b[i].is_nan())));
+                // the dense product's values for a finite x; a non-finite x_k in row k
+                if xx.iter().all(|v| v.is_finite()) {
+                    assert_eq!(a, b);
+                } else {
+                    assert!(!a[k].is_finite());
+                }
             }
+            // M_RB ν written out: the dense product to rounding
+            let mrb = v.m_rb * x;
+            let got = m_rb_mul(v.params.mass, &v.mr_g, &v.inertia, &x);
+            assert!(
+                (got - mrb).amax() <= 1e-14 * (1.0 + mrb.amax()),
+                "{got} {mrb}"
+            );
             // and the vehicle's M_A (ODIN's is diagonal) takes that path
             assert!(v.m_a_diag.is_some());
             let eta = Vector6::from_fn(|i, _| {
