@@ -9,7 +9,7 @@
     python docs/sensing_study.py vehicles [N]       # BlueROV2 Heavy, RexROV with own kits (50)
     python docs/sensing_study.py isolations [N]     # sensors isolated in fault-free runs (50)
     python docs/sensing_study.py detection [N]      # thruster-fault detection on the ODIN kit
-                                                    # (300; docs/ftc_studies.py's draws, seed 5)
+                                                    # (1000; docs/ftc_studies.py's draws, seed 5)
 
 A third argument sets the study seed (default 2026), e.g. `vehicles 100 7`.
 
@@ -139,7 +139,7 @@ def main(argv: list) -> None:
         assert spec is not None and spec.loader is not None
         F = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(F)
-        n = int(argv[2]) if len(argv) > 2 else 300
+        n = int(argv[2]) if len(argv) > 2 else 1000
         kit = auvftc.paper_scenario("ellipse-case1").robust().replace(
             t_final=120.0).with_sensors("odin")
         print(F.detection_table({f"{k}, ODIN kit": F.detection_runs(
