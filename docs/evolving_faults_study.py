@@ -39,9 +39,7 @@ from auvftc import Eq26, Eq27, Intermittent, TotalFailure
 ESTIMATORS = {"motion": "motion", "thruster_feedback": "thruster_feedback",
               "thruster_feedback, probed (excitation 0.1)": "thruster_feedback_probed",
               "ORACLE (true faults, upper bound)": "oracle"}
-#: The estimator settings behind a key of ESTIMATORS that is not a plain kind.
-SETTINGS = {"thruster_feedback_probed": auvftc.FaultEstimation(kind="thruster_feedback",
-                                                               excitation=0.1)}
+
 FAMILIES = ("growing", "eq26", "concurrent", "intermittent")
 
 
@@ -94,7 +92,10 @@ def _sibling(name: str):
 
 
 #: The false-alarm measure of docs/ftc.md's detection study: the longest run of True.
-longest_run = _sibling("ftc_studies").longest_run
+_ftc = _sibling("ftc_studies")
+longest_run = _ftc.longest_run
+#: The estimator settings behind a key of ESTIMATORS that is not a plain kind.
+SETTINGS = {"thruster_feedback_probed": _ftc.PROBED}
 
 
 def one(job):

@@ -62,9 +62,11 @@ def longest_run(mask: np.ndarray) -> int:
 #: Estimators of the detection study: name -> fault_estimation ("motion" probes at 10 % of
 #: the limits by default, "thruster_feedback" only when asked; the last row turns motion's
 #: probe off).
+#: Thruster feedback with the motion estimator's null-space probe (off by default for it).
+PROBED = auvftc.FaultEstimation(kind="thruster_feedback", excitation=0.1)
+
 DETECTORS = {"thruster_feedback": "thruster_feedback",
-             "thruster_feedback, probed (excitation 0.1)":
-                 auvftc.FaultEstimation(kind="thruster_feedback", excitation=0.1),
+             "thruster_feedback, probed (excitation 0.1)": PROBED,
              "motion": "motion",
              "motion without the probe (excitation=0)":
                  auvftc.FaultEstimation(kind="motion", excitation=0.0)}
@@ -104,8 +106,7 @@ def detection(n: int = 200, seed: int = 5):
 #: Estimators of `vehicle_detection` by name (thruster feedback with the scaled noise, which
 #: is its default; "_probed": with the null-space probe).
 VEHICLE_DETECTORS = {"motion": "motion", "thruster_feedback": "thruster_feedback",
-                     "thruster_feedback_probed":
-                         auvftc.FaultEstimation(kind="thruster_feedback", excitation=0.1)}
+                     "thruster_feedback_probed": PROBED}
 
 
 def vehicle_detection(n: int = 100, seed: int = 5, estimator: str = "motion"):

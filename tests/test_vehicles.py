@@ -433,18 +433,19 @@ def test_scaling_rule_is_identity_on_odin():
 
 
 def test_thrust_feedback_by_name_gets_a_noise_relative_to_the_thrusters():
-    # a scenario that names the estimator and leaves its noise out gets 0.5 % of the
-    # thrusters' mean range, the rule of the scaled scenarios: the same run to the bit. With
-    # ODIN's absolute 1 N on the Heavy's 30.4 N thrusters, this fault-free run declared
+    # a noise left out is 0.5 % of the thrusters' mean range, for the scaled scenarios and for
+    # an estimator named by a user alike: on the Heavy's 30.4 N thrusters the same run to the
+    # bit as 0.152 N written out. With ODIN's absolute 1 N this fault-free run declared
     # healthy thrusters lost (k_hat > 0.5 in 12 of 12 seeds, 5 capsized)
     sc = vehicles.ellipse_scenario(vehicles.load_vehicle("bluerov2_heavy")).replace(
         t_final=60.0)
-    assert sc.fault_estimation.noise_std == pytest.approx(0.152, rel=1e-12)
+    assert sc.fault_estimation.noise_std is None
     assert auvftc.scenario.presets()["thrust_noise_share"] == 0.005
     by_name = auvftc.simulate(sc.robust("thruster_feedback"))
-    scaled = auvftc.simulate(sc)
+    written = auvftc.simulate(sc.replace(fault_estimation=auvftc.FaultEstimation(
+        kind="thruster_feedback", noise_std=0.005 * 30.39999999999994)))
     for c in ("eta", "u", "k_hat"):
-        assert np.array_equal(by_name[c], scaled[c]), c
+        assert np.array_equal(by_name[c], written[c]), c
     assert by_name.status == "finished" and np.max(by_name.k_hat) < 0.5
     one_newton = auvftc.simulate(sc.replace(
         fault_estimation=auvftc.FaultEstimation(kind="thruster_feedback", noise_std=1.0)))

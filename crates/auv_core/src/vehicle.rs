@@ -210,11 +210,11 @@ pub fn mul6(m: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
     Vector6::from(y)
 }
 
-/// M x for a 6×6 M whose off-diagonal entries are +0 (`d` its diagonal; `m` is M): one
-/// product per DOF, the dense product's values for finite x (its other terms are zeros; a
-/// non-finite x_j stays in its own row).
+/// M x for a 6×6 M whose off-diagonal entries are +0 (`d` its diagonal): one product per
+/// DOF, the dense product's values for finite x (its other terms are zeros; a non-finite x_j
+/// stays in its own row).
 #[inline(always)]
-pub fn diag_mul6(d: &Vector6<f64>, _m: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
+pub fn diag_mul6(d: &Vector6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
     d.component_mul(x)
 }
 
@@ -464,7 +464,7 @@ impl Fossen6 {
         let g = gvect_coef(&self.g_coef, tr);
         // M_A ν_r: diagonal for a sphere (ODIN), one product per DOF (the same bits)
         let ma_nu = match &self.m_a_diag {
-            Some(d) => diag_mul6(d, &self.m_a, nu_r),
+            Some(d) => diag_mul6(d, nu_r),
             None => mul6(&self.m_a, nu_r),
         };
         let mrb_nu = m_rb_mul(self.params.mass, &self.mr_g, &self.inertia, nu);
@@ -715,7 +715,7 @@ mod tests {
             xs[k] = specials[(rnd(0.0, 5.0) as usize).min(4)];
             for (dd, xx) in [(d, x), (d, xs), (Vector6::repeat(1.5), x)] {
                 let m = Matrix6::from_diagonal(&dd);
-                let (a, b) = (diag_mul6(&dd, &m, &xx), mul6(&m, &xx));
+                let (a, b) = (diag_mul6(&dd, &xx), mul6(&m, &xx));
                 // the dense product's values for a finite x; a non-finite x_k in row k
                 if xx.iter().all(|v| v.is_finite()) {
                     assert_eq!(a, b);

@@ -33,7 +33,6 @@ from ..scenario import (
     Scenario,
     ThrusterDynamics,
     Thrusters,
-    presets,
 )
 
 Vec = Tuple[float, ...]
@@ -479,11 +478,11 @@ def scaled_settings(model: VehicleModel) -> Dict[str, Any]:
       (s_V^2 / s_L), Gamma_1 with acceleration per speed and per speed (1 / s_L), Gamma_2 with
       acceleration per speed^2 per speed^2 (1 / (s_L s_V^2)), translational entries only;
     - the thrust sensor of the thruster-feedback estimator keeps the paper-case noise relative
-      to the thruster's range (1 N on 200 N), which is also the core's default when a scenario
-      leaves ``noise_std`` out.
+      to the thruster's range (1 N on 200 N): the core's default for a ``noise_std`` left out
+      (``presets()["thrust_noise_share"]``), so the scenario leaves it out.
 
     Returns the controller, trajectory, current, eta0, t_final, t_transient, recovery_window,
-    fault_estimation (its noise), and the factors (``similarity``)."""
+    fault_estimation, and the factors (``similarity``)."""
     s = similarity(model)
     base = Backstepping.odin()
     g = base.gamma
@@ -505,10 +504,8 @@ def scaled_settings(model: VehicleModel) -> Dict[str, Any]:
                     onset=c.onset * s.time, v0=c.v0 * s.speed)
     eta0 = [0.4 * s.length, 0.4 * s.length, -0.4 * s.length, math.radians(10),
             math.radians(10), math.radians(20)]
-    u_range = float(np.mean([t.u_max for t in model.thrusters]))
+    # the thrust sensor's noise is left to the core: 0.5 % of the thrusters' mean range
     fe = FaultEstimation.robust()
-    # the core's default for a noise left out, written out (the same bits: 0.005 x u = u / 200)
-    fe = fe.replace(noise_std=presets()["thrust_noise_share"] * u_range)
     return {"controller": ctrl, "trajectory": traj, "current": cur, "eta0": eta0,
             "t_final": 100.0 * s.time, "t_transient": 10.0 * s.time,
             "recovery_window": 15.0 * s.time, "fault_estimation": fe, "similarity": s}

@@ -109,20 +109,30 @@ pub const CONTROL_PREFERENCE: [usize; 6] = [0, 1, 2, 5, 3, 4];
 /// the others' arms would need commands ~1/tolerance larger than its neighbours'.
 pub const SPAN_TOLERANCE: f64 = 1e-3;
 
-/// The smallest over the largest singular value of the rows of `b` in `rows`, each scaled to
-/// unit norm (0 for a zero row).
-fn row_conditioning<const N: usize, const M: usize>(b: &SMatrix<f64, N, M>, rows: &[usize]) -> f64 {
-    let k = rows.len();
-    let mut d = DMatrix::<f64>::zeros(k, M);
+/// The rows of `b` in `rows`, each scaled to unit norm; `None` if one of them is zero.
+fn unit_rows<const N: usize, const M: usize>(
+    b: &SMatrix<f64, N, M>,
+    rows: &[usize],
+) -> Option<DMatrix<f64>> {
+    let mut d = DMatrix::<f64>::zeros(rows.len(), M);
     for (r, &i) in rows.iter().enumerate() {
         let n = b.row(i).norm();
         if n == 0.0 {
-            return 0.0;
+            return None;
         }
         for j in 0..M {
             d[(r, j)] = b[(i, j)] / n;
         }
     }
+    Some(d)
+}
+
+/// The smallest over the largest singular value of the rows of `b` in `rows`, each scaled to
+/// unit norm (0 for a zero row).
+fn row_conditioning<const N: usize, const M: usize>(b: &SMatrix<f64, N, M>, rows: &[usize]) -> f64 {
+    let Some(d) = unit_rows(b, rows) else {
+        return 0.0;
+    };
     let sv = d.svd(false, false).singular_values;
     sv.min() / sv.max().max(1e-300)
 }
@@ -180,6 +190,9 @@ pub fn drop_dragging_dofs<const N: usize, const M: usize>(
     exempt: &[bool; N],
 ) -> [bool; N] {
     let mut kept = kept;
+    if N != 6 {
+        return kept;
+    }
     'again: loop {
         let rows: Vec<usize> = order
             .iter()
@@ -187,32 +200,22 @@ pub fn drop_dragging_dofs<const N: usize, const M: usize>(
             .filter(|i| *i < N && kept[*i])
             .collect();
         let given: Vec<usize> = (0..N)
-            .filter(|g| candidates[*g] && !kept[*g] && !exempt[*g])
+            .filter(|g| candidates[*g] && !kept[*g] && !exempt[*g] && b.row(*g).norm() > 0.0)
             .collect();
         if given.is_empty() || rows.is_empty() {
             return kept;
         }
-        let unit = |i: usize| {
-            let n = b.row(i).norm();
-            DMatrix::<f64>::from_fn(1, M, |_, j| if n > 0.0 { b[(i, j)] / n } else { 0.0 })
+        let (Some(r), Some(g)) = (unit_rows(b, &rows), unit_rows(b, &given)) else {
+            return kept;
         };
-        let mut r = DMatrix::<f64>::zeros(rows.len(), M);
-        for (k, &i) in rows.iter().enumerate() {
-            r.set_row(k, &unit(i).row(0));
-        }
         let Some(gram_inv) = (&r * r.transpose()).try_inverse() else {
             return kept;
         };
-        // column k: the minimum-norm unit-effort thrust that serves kept DOF k alone
-        let serve = r.transpose() * gram_inv;
+        // column k of R⁺ = Rᵀ (R Rᵀ)⁻¹: the minimum-norm unit-effort thrust that serves kept
+        // DOF k alone; row g of G R⁺: what it drives the given-up DOF g by (c_k of r_g)
+        let drag = g * (r.transpose() * gram_inv);
         for (k, &i) in rows.iter().enumerate().rev() {
-            if i >= 3 || N != 6 {
-                continue;
-            }
-            let drags = given
-                .iter()
-                .any(|g| (unit(*g) * serve.column(k))[(0, 0)].abs() >= DRAG_SHARE);
-            if drags {
+            if i < 3 && drag.column(k).amax() >= DRAG_SHARE {
                 kept[i] = false;
                 continue 'again;
             }

@@ -179,8 +179,6 @@ pub struct Allocation<const N: usize, const M: usize> {
     /// The DOFs served now: the controlled ones, or after a rank loss those of them kept in
     /// the order of `keep_order`.
     active: [bool; N],
-    /// [`RANK_LOSS_PREFERENCE`] with the restoring-held angles moved last.
-    keep_order: [usize; 6],
     /// The DOFs the plant's restoring moment holds ([`Allocation::set_restoring`]).
     restoring: [bool; N],
 }
@@ -265,7 +263,6 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             lost_mask: 0,
             rank: full_rank,
             active: ctrl,
-            keep_order: RANK_LOSS_PREFERENCE,
             restoring: [false; N],
             thrusters,
         };
@@ -295,17 +292,21 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
     /// and pitch when the centre of gravity is below the centre of buoyancy): on a rank loss
     /// they are given up before position and heading ([`RANK_LOSS_PREFERENCE`]).
     pub fn set_restoring(&mut self, restoring: [bool; N]) {
-        if N != 6 {
-            return;
-        }
-        let mut order = [0usize; 6];
-        let (first, last): (Vec<usize>, Vec<usize>) =
-            RANK_LOSS_PREFERENCE.iter().partition(|i| !restoring[**i]);
-        for (k, i) in first.iter().chain(last.iter()).enumerate() {
-            order[k] = *i;
-        }
-        self.keep_order = order;
         self.restoring = restoring;
+    }
+
+    /// [`RANK_LOSS_PREFERENCE`] with the restoring-held angles moved last.
+    fn keep_order(&self) -> [usize; 6] {
+        let mut order = RANK_LOSS_PREFERENCE;
+        if N == 6 {
+            let held = |i: &usize| self.restoring[*i];
+            let (first, last): (Vec<usize>, Vec<usize>) =
+                RANK_LOSS_PREFERENCE.iter().partition(|i| !held(i));
+            for (k, i) in first.iter().chain(last.iter()).enumerate() {
+                order[k] = *i;
+            }
+        }
+        order
     }
 
     /// The probing signal at the current step (N).
@@ -411,8 +412,9 @@ impl<const N: usize, const M: usize> Allocation<N, M> {
             };
             self.active = if self.rank < self.thrusters.n_controlled() && N == 6 {
                 use crate::actuation::thrusters::{drop_dragging_dofs, spanned_dofs_in_order};
-                let kept = spanned_dofs_in_order(&working, &self.keep_order, &ctrl);
-                drop_dragging_dofs(&working, kept, &ctrl, &self.keep_order, &self.restoring)
+                let order = self.keep_order();
+                let kept = spanned_dofs_in_order(&working, &order, &ctrl);
+                drop_dragging_dofs(&working, kept, &ctrl, &order, &self.restoring)
             } else {
                 ctrl
             };
