@@ -27,9 +27,12 @@ def case2(t_final: float) -> auvftc.Scenario:
 def row_bytes() -> int:
     """Bytes of one row of a closed-loop log of ellipse-case2 (every column, float64)."""
     log = auvftc.simulate(case2(0.02)).arrays
-    # the core also logs sensor_health (6 columns, NaN with perfect sensing: Result drops it)
-    assert "sensor_health" not in log
-    return sum(8 * a[0].size for a in log.values()) + 8 * len(auvftc.sensors.SENSORS)
+    # the core also logs sensor_health (6 columns) and the model-error fit's thrust_scale_hat
+    # (1) and current_hat (3), NaN with perfect sensing: Result drops them
+    dropped = {"sensor_health": len(auvftc.sensors.SENSORS), "thrust_scale_hat": 1,
+               "current_hat": 3}
+    assert not set(dropped) & set(log)
+    return sum(8 * a[0].size for a in log.values()) + 8 * sum(dropped.values())
 
 
 def bytes_in(msg: str) -> int:

@@ -129,6 +129,8 @@ def test_scaled_multiplies_every_noise_figure_and_nothing_else():
     (dict(usbl={"latency": 9.0}), "sensors.usbl.latency"),
     (dict(usbl={"outlier_probability": 2.0}), "sensors.usbl.outlier_probability"),
     (dict(navigation={"gate": 1.5}), "sensors.navigation.gate"),
+    (dict(navigation={"model_error_time": 0.5}), "sensors.navigation.model_error_time"),
+    (dict(navigation={"model_error_time": -1.0}), "sensors.navigation.model_error_time"),
 ])
 def test_bad_sensor_settings_are_named_errors(change, needle):
     sc = auvftc.paper_scenario("ellipse-case1").with_sensors(
@@ -224,3 +226,27 @@ def test_a_large_per_run_ahrs_bias_is_not_rejected_at_the_start():
     for seed in (7, 12, 13):
         r = auvftc.simulate(sc.replace(t_final=5.0, seed=seed))
         assert (r.sensor_health[:, 0] > 0.5).all(), seed
+
+
+def test_the_model_error_fit_estimates_the_thrust_scale_and_the_current():
+    """The navigation filter's model-error fit, in the closed loop: the nominal model is the
+    plant scaled by c = 0.6 (every mass, damping and restoring term), so the thrust scale is
+    s = c - 1 = -0.4; the paper's current is -0.49 m/s north in the mean. Measured (seed
+    2027): s_hat -0.405 to -0.411 and the north current -0.476 to -0.487 m/s over 40-90 s.
+    Off (model_error_time = 0) the arrays are NaN; with perfect sensing they are absent."""
+    sc = auvftc.paper_scenario("ellipse-case1").robust().with_sensors("odin").replace(
+        seed=2027, uncertainty=0.6)
+    r = auvftc.simulate(sc)
+    late = r.t > 40.0
+    s = r.thrust_scale_hat[late]
+    assert np.all(np.abs(s - (0.6 - 1.0)) < 0.03), (s.min(), s.max())
+    vc = r.current_hat[late]
+    true_mean = r.current[r.t > 10.0].mean(axis=0)
+    assert abs(true_mean[0] + 0.49) < 0.02
+    np.testing.assert_allclose(vc.mean(axis=0), true_mean, atol=0.03)
+    assert np.all(np.abs(vc[:, 1:]) < 0.06)
+    off = auvftc.simulate(sc.replace(t_final=5.0).with_sensors(
+        auvftc.Sensors.preset("odin").updated(navigation={"model_error_time": 0.0})))
+    assert np.isnan(off.thrust_scale_hat).all() and np.isnan(off.current_hat).all()
+    perfect = auvftc.simulate(auvftc.paper_scenario("ellipse-case1").replace(t_final=1.0))
+    assert "current_hat" not in perfect.arrays and "thrust_scale_hat" not in perfect.arrays

@@ -149,7 +149,10 @@ class Result(ArrayAccess):
     2n: eta_hat - eta with wrapped angles, then nu_hat - nu), nav_std (the filter's 1 sigma of
     the same), sensor_health (steps, 6: ahrs, gyro, dvl, depth, usbl, gnss in [0, 1], NaN for
     a sensor the kit lacks; absent with perfect sensing), z1_true (z1 on the true state: what
-    the z1 metrics use; z1 is the law's own, on its estimate). ``dir(result)`` lists them;
+    the z1 metrics use; z1 is the law's own, on its estimate), thrust_scale_hat and
+    current_hat (steps; steps, 3: the navigation filter's model-error fit, the thrust scale s,
+    the nominal model's thrust acceleration being off by 1 + s, and the water current, NED,
+    m/s; NaN without the fit; absent with perfect sensing). ``dir(result)`` lists them;
     ``result.to_dataframe()`` gives them as a table.
 
     Two summary metrics that read alike: ``in_region_after`` is True when the run finished and
@@ -168,7 +171,8 @@ class Result(ArrayAccess):
         self.arrays: Dict[str, np.ndarray] = dict(arrays or {})
         if not scenario.sensors.is_kit:
             # perfect sensing has no sensors, so no health (the core logs NaN)
-            self.arrays.pop("sensor_health", None)
+            for name in ("sensor_health", "thrust_scale_hat", "current_hat"):
+                self.arrays.pop(name, None)
         #: The thrusters' names in the vehicle file the run came from (figures label
         #: ``thruster 0 (T1)``), or None; set it for a scenario built from a VehicleModel.
         self.thruster_names: Optional[Tuple[str, ...]] = None

@@ -21,6 +21,11 @@
 //!   Gauss–Markov with the roll/pitch bias's variance seen through [v]×. Fused with the DVL
 //!   (v + b, at the sample's time of validity), the depth, USBL and GNSS fixes (p).
 //!
+//! **Model error** ([`super::model_error`]): the thrust scale and the water current are fitted
+//! by recursive least squares to the acceleration states and taken out of the prediction
+//! (the current through the model's relative velocity), so that the acceleration state
+//! carries only what has no known form.
+//!
 //! The cross-covariances between channels are neglected; the attitude estimate's own error is
 //! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). Sensing and this filter cost 9.7 k instructions
 //! per control step (callgrind, `ellipse-case2` with `robust()`: 30.1 k → 39.8 k with the ODIN
@@ -51,6 +56,7 @@
 //! the fraction of its recent samples fused (2 s exponential window).
 
 use super::kalman::{chi2_quantile, Innovation, Kf, Kf1, Kf2};
+use super::model_error::{ModelErrorFit, JACOBIAN_STEP};
 use super::{NavEstimate, NavigationConfig, Prediction};
 use crate::guidance::ssa;
 use crate::kinematics::{Rzyx, Trig};
@@ -265,6 +271,9 @@ pub struct NavFilter<const N: usize, V: Vehicle<N>> {
     /// The same for the AHRS's attitude (the DVL's rotation), which differs from the
     /// estimate's by the heading bias.
     trig_ahrs: ([u64; 3], Trig),
+    /// The thrust scale and the current fitted to the acceleration state ([`ModelErrorFit`];
+    /// off with `kinematic` prediction).
+    fit: ModelErrorFit,
 }
 
 #[inline]
@@ -293,7 +302,8 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         };
         // white jerk of spectral density q_j (the constant-acceleration model, Bar-Shalom et
         // al. 2001 §6.3.3)
-        let qj = cfg.jerk_noise * cfg.jerk_noise;
+        let (jerk, accel) = cfg.process_noise();
+        let qj = jerk * jerk;
         let (d2, d3, d4, d5) = (dt * dt, dt.powi(3), dt.powi(4), dt.powi(5));
         #[rustfmt::skip]
         let pos_q = Matrix4::new(
@@ -304,7 +314,7 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         ) * qj;
         // plus white acceleration of spectral density q_a on [p, v]: the velocity never
         // becomes more certain than the manoeuvres allow
-        let qa = cfg.accel_noise * cfg.accel_noise;
+        let qa = accel * accel;
         #[rustfmt::skip]
         let pos_q = pos_q + Matrix4::new(
             d3 / 3.0, d2 / 2.0, 0.0, 0.0,
@@ -350,6 +360,14 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             ),
             _ => Vector3::zeros(),
         };
+        let fit = ModelErrorFit::new(
+            if cfg.fits_model_error() {
+                cfg.model_error_time
+            } else {
+                0.0
+            },
+            dt,
+        );
         NavFilter {
             att_bias_var,
             rate_q: cfg.ang_accel_noise * cfg.ang_accel_noise * dt,
@@ -399,6 +417,7 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             started: false,
             trig: ([f64::NAN.to_bits(); 3], Trig::of_angles(0.0, 0.0, 0.0)),
             trig_ahrs: ([f64::NAN.to_bits(); 3], Trig::of_angles(0.0, 0.0, 0.0)),
+            fit,
         }
     }
 
@@ -455,11 +474,17 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         self.hist_len = 0;
         self.sums = [Sums::default(); 3];
         self.started = false;
+        self.fit.reset();
     }
 
     /// Per-sensor health records.
     pub fn health(&self) -> &[SensorHealth; N_SENSORS] {
         &self.health
+    }
+
+    /// The model-error fit (the thrust scale and the current it estimates).
+    pub fn model_error(&self) -> &ModelErrorFit {
+        &self.fit
     }
 
     #[inline]
@@ -515,6 +540,7 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         let v_ned = Vector3::new(self.pos[0].x[1], self.pos[1].x[1], self.pos[2].x[1]);
         let v_b = r.transpose() * v_ned;
         let w = Vector3::new(self.rate[0].x, self.rate[1].x, self.rate[2].x);
+        let mut thrust = Vector3::zeros();
         let nu_dot = match self.cfg.prediction {
             Prediction::Model => {
                 let mut eta = SVector::<f64, N>::zeros();
@@ -525,19 +551,49 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
                     nu[i] = v_b[i];
                     nu[3 + i] = w[i];
                 }
+                // the water current the fit estimates, in the body frame
+                let nu_c_of = |vc: &Vector3<f64>| {
+                    let vb = r.transpose() * vc;
+                    let mut nu_c = SVector::<f64, N>::zeros();
+                    for i in 0..3 {
+                        nu_c[i] = vb[i];
+                    }
+                    nu_c
+                };
+                let vc = self.fit.current();
                 // (Θ̂'s sin/cos from the rotation above)
-                let a = self
-                    .nominal
-                    .nu_dot_trig(&eta, &nu, tau, &SVector::zeros(), &tr);
-                if a.iter().all(|x| x.is_finite()) {
-                    a
-                } else {
+                let a = self.nominal.nu_dot_trig(&eta, &nu, tau, &nu_c_of(&vc), &tr);
+                if !a.iter().all(|x| x.is_finite()) {
                     SVector::zeros()
+                } else {
+                    if self.fit.on() {
+                        let ga = self.nominal.mass_inv() * tau;
+                        thrust = self
+                            .fit
+                            .thrust_correction(&(r * Vector3::new(ga[0], ga[1], ga[2])));
+                        if self.fit.jacobian_due() {
+                            // A = ∂a_m/∂v_c by forward differences (the ω × v term cancels)
+                            let mut jac = Matrix3::zeros();
+                            for k in 0..3 {
+                                let mut v = vc;
+                                v[k] += JACOBIAN_STEP;
+                                let ak =
+                                    self.nominal.nu_dot_trig(&eta, &nu, tau, &nu_c_of(&v), &tr);
+                                let d = Vector3::new(ak[0] - a[0], ak[1] - a[1], ak[2] - a[2]);
+                                jac.set_column(k, &(r * d / JACOBIAN_STEP));
+                            }
+                            if jac.iter().all(|x| x.is_finite()) {
+                                self.fit.set_jacobian(&jac);
+                            }
+                        }
+                    }
+                    a
                 }
             }
             Prediction::Kinematic => SVector::zeros(),
         };
-        let a_ned = r * (Vector3::new(nu_dot[0], nu_dot[1], nu_dot[2]) + w.cross(&v_b));
+        // plus the thrust scale's correction s g of the model-error fit
+        let a_ned = r * (Vector3::new(nu_dot[0], nu_dot[1], nu_dot[2]) + w.cross(&v_b)) + thrust;
         // the vertical DVL bias: first-order Gauss–Markov, time constant DVL_BIAS_TIME, its
         // variance that of the AHRS's roll/pitch bias seen through the rotation
         // (Σ_k S_Dk² σ²_bias,k, S = [v]×); the horizontal axes' fourth state is the AHRS's
@@ -861,8 +917,8 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             Some((lag, p)) => {
                 let l = *lag;
                 let h = Vector4::new(1.0, -l, 0.5 * l * l, 0.0);
-                let qj = self.cfg.jerk_noise.powi(2);
-                let qa = self.cfg.accel_noise.powi(2);
+                let (jerk, accel) = self.cfg.process_noise();
+                let (qj, qa) = (jerk * jerk, accel * accel);
                 let r_eff = r + qj * l.powi(5) / 20.0 + qa * l.powi(3) / 3.0;
                 let s = (self.pos[i].p * h).dot(&h) + r_eff;
                 (h, Innovation { y: z - p[i], s }, r_eff)
@@ -994,6 +1050,20 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         };
         self.hist_next = (self.hist_next + 1) % cap;
         self.hist_len = (self.hist_len + 1).min(cap);
+        // the model-error fit on the updated acceleration state, while the DVL aids the
+        // velocity (dead-reckoning, the acceleration state is the model's own and the fit
+        // would learn it back); its shift keeps the total predicted acceleration, so it is
+        // not a measurement's correction (not in the sums)
+        if started
+            && self.fit.on()
+            && self.health[SensorId::Dvl as usize].value(t, self.cfg.silence) > 0.0
+        {
+            let a = Vector3::new(self.pos[0].x[2], self.pos[1].x[2], self.pos[2].x[2]);
+            let shift = self.fit.update(&a);
+            for i in 0..3 {
+                self.pos[i].x[2] += shift[i];
+            }
+        }
         let th = self.theta_true();
         let r = self.trig_of(&th).rzyx();
         self.write(t, &th, &r, out);
@@ -1028,6 +1098,10 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
         }
         for (i, h) in self.health.iter().enumerate() {
             out.health[i] = h.value(t, self.cfg.silence);
+        }
+        if self.fit.on() {
+            out.thrust_scale = self.fit.scale();
+            out.current = self.fit.current();
         }
     }
 }

@@ -9,6 +9,7 @@
 
 pub mod filter;
 pub mod kalman;
+pub mod model_error;
 #[cfg(test)]
 mod tests;
 
@@ -32,14 +33,20 @@ pub enum Prediction {
     Kinematic,
 }
 
-fn default_jerk_noise() -> f64 {
-    0.2
-}
-fn default_accel_noise() -> f64 {
-    0.1
-}
+/// The acceleration state's process noise when the model-error fit carries the model's known
+/// errors (`model` prediction with `model_error_time` > 0): jerk (m/s^{5/2}) and white
+/// acceleration (m/s^{3/2}).
+pub const FITTED_PROCESS_NOISE: (f64, f64) = (0.1, 0.03);
+/// The same when the acceleration state carries the whole error alone (`kinematic`
+/// prediction, or the fit off): without the fit the lower noise leaves the velocity 0.16–0.25
+/// m/s off (`navigation::tests::the_model_error_fit_recovers_the_thrust_scale_and_the_current`)
+/// and the kinematic prediction capsizes 97 of 100 runs of the ODIN kit's study.
+pub const UNFITTED_PROCESS_NOISE: (f64, f64) = (0.2, 0.1);
 fn default_ang_accel_noise() -> f64 {
     0.5
+}
+fn default_model_error_time() -> f64 {
+    20.0
 }
 fn default_horizon() -> f64 {
     5.0
@@ -77,18 +84,24 @@ pub struct NavigationConfig {
     #[serde(default)]
     pub prediction: Prediction,
     /// √ of the spectral density of the white jerk driving each NED axis's acceleration state
-    /// (m/s^{5/2}; 0.2): with `model` prediction that state is the model's acceleration error
-    /// (and the current's).
-    #[serde(default = "default_jerk_noise")]
-    pub jerk_noise: f64,
+    /// (m/s^{5/2}): with `model` prediction that state is the model's acceleration error less
+    /// what the model-error fit explains. None: 0.1 with the fit on, 0.2 without it or with
+    /// `kinematic` prediction ([`Self::process_noise`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jerk_noise: Option<f64>,
     /// √ of the spectral density of a white acceleration on each NED axis's velocity
-    /// (m/s^{3/2}; 0.1), beside the jerk.
-    #[serde(default = "default_accel_noise")]
-    pub accel_noise: f64,
+    /// (m/s^{3/2}), beside the jerk. None: 0.03 with the fit on, 0.1 without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accel_noise: Option<f64>,
     /// The same for the angular acceleration (rad/s^{3/2}; 0.5): large, so that the rate follows
     /// the gyros and the model only bridges their samples and gates their outliers.
     #[serde(default = "default_ang_accel_noise")]
     pub ang_accel_noise: f64,
+    /// Memory of the model-error fit (s; 20): the thrust scale and the water current fitted by
+    /// recursive least squares to the acceleration state ([`model_error`]), with `model`
+    /// prediction; 0 leaves the acceleration state alone to carry the model's error.
+    #[serde(default = "default_model_error_time")]
+    pub model_error_time: f64,
     /// Oldest measurement the filter can still fuse (s; 5): a sensor's latency must be within it.
     #[serde(default = "default_horizon")]
     pub delay_horizon: f64,
@@ -123,9 +136,10 @@ impl Default for NavigationConfig {
     fn default() -> Self {
         NavigationConfig {
             prediction: Prediction::default(),
-            jerk_noise: default_jerk_noise(),
-            accel_noise: default_accel_noise(),
+            jerk_noise: None,
+            accel_noise: None,
             ang_accel_noise: default_ang_accel_noise(),
+            model_error_time: default_model_error_time(),
             delay_horizon: default_horizon(),
             gate: default_gate(),
             init_position_std: default_init_position(),
@@ -140,14 +154,34 @@ impl Default for NavigationConfig {
 }
 
 impl NavigationConfig {
+    /// Whether the model-error fit runs (`model` prediction and `model_error_time` > 0).
+    pub fn fits_model_error(&self) -> bool {
+        self.prediction == Prediction::Model && self.model_error_time > 0.0
+    }
+
+    /// The acceleration state's process noise (jerk m/s^{5/2}, acceleration m/s^{3/2}): the
+    /// settings, else [`FITTED_PROCESS_NOISE`] with the fit and [`UNFITTED_PROCESS_NOISE`]
+    /// without it.
+    pub fn process_noise(&self) -> (f64, f64) {
+        let d = if self.fits_model_error() {
+            FITTED_PROCESS_NOISE
+        } else {
+            UNFITTED_PROCESS_NOISE
+        };
+        (
+            self.jerk_noise.unwrap_or(d.0),
+            self.accel_noise.unwrap_or(d.1),
+        )
+    }
+
     /// Named errors for out-of-range settings.
     pub fn validate(&self) -> Result<()> {
         let p = "sensors.navigation";
         crate::sensing::sensors::check_figures(
             p,
             &[
-                ("jerk_noise", self.jerk_noise),
-                ("accel_noise", self.accel_noise),
+                ("jerk_noise", self.process_noise().0),
+                ("accel_noise", self.process_noise().1),
                 ("ang_accel_noise", self.ang_accel_noise),
                 ("init_position_std", self.init_position_std),
                 ("init_attitude_std", self.init_attitude_std),
@@ -162,6 +196,15 @@ impl NavigationConfig {
                 format!("{p}.delay_horizon"),
                 self.delay_horizon,
                 "a horizon in (0, 60] s",
+            ));
+        }
+        if !(self.model_error_time == 0.0
+            || (self.model_error_time >= 1.0 && self.model_error_time <= 1000.0))
+        {
+            return Err(AuvError::invalid(
+                format!("{p}.model_error_time"),
+                self.model_error_time,
+                "0 (off) or a memory in [1, 1000] s",
             ));
         }
         if !(self.gate > 0.5 && self.gate < 1.0) {
@@ -195,6 +238,11 @@ pub struct NavEstimate<const N: usize> {
     pub nu_std: SVector<f64, N>,
     /// Per-sensor health in [0, 1] ([`crate::sensing::SensorId::ALL`] order; NaN: absent).
     pub health: [f64; N_SENSORS],
+    /// The model-error fit's estimates ([`model_error`]): the thrust scale s (the nominal
+    /// model's thrust acceleration is off by 1 + s) and the water current, NED (m/s); NaN
+    /// without a fit (perfect sensing, `kinematic` prediction, `model_error_time` 0).
+    pub thrust_scale: f64,
+    pub current: nalgebra::Vector3<f64>,
 }
 
 impl<const N: usize> Default for NavEstimate<N> {
@@ -205,6 +253,8 @@ impl<const N: usize> Default for NavEstimate<N> {
             eta_std: SVector::zeros(),
             nu_std: SVector::zeros(),
             health: [f64::NAN; N_SENSORS],
+            thrust_scale: f64::NAN,
+            current: nalgebra::Vector3::repeat(f64::NAN),
         }
     }
 }

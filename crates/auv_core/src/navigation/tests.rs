@@ -64,8 +64,8 @@ fn kit() -> SensorKitConfig {
         // the process noise of the truth below (constant velocity): small
         navigation: NavigationConfig {
             prediction: Prediction::Kinematic,
-            jerk_noise: 1e-4,
-            accel_noise: 1e-4,
+            jerk_noise: Some(1e-4),
+            accel_noise: Some(1e-4),
             ..NavigationConfig::default()
         },
     }
@@ -462,8 +462,8 @@ fn late_dvl_samples_are_compared_at_their_time_of_validity() {
     };
     let mut k = kit();
     // room in the acceleration state for a: its stationary σ, q_j √(τ/2) = 0.079 m/s²
-    k.navigation.jerk_noise = 0.05;
-    k.navigation.accel_noise = 0.01;
+    k.navigation.jerk_noise = Some(0.05);
+    k.navigation.accel_noise = Some(0.01);
     let err = |k: &SensorKitConfig| {
         let (mut mean, mut sq, mut n) = (0.0, 0.0, 0.0);
         for seed in 0..10 {
@@ -485,4 +485,128 @@ fn late_dvl_samples_are_compared_at_their_time_of_validity() {
     assert!(mean.abs() < 0.25 * a * 0.2, "mean velocity error {mean}");
     assert!(rms < 1.5 * rms0, "RMS {rms} late against {rms0} prompt");
     assert!(mean0.abs() < 0.25 * a * 0.2, "{mean0}");
+}
+
+/// The ODIN plant in a constant current (−0.4, 0.2, 0) m/s, driven by a varying surge, sway
+/// and yaw wrench, seen through `k` by a filter whose nominal model is the plant scaled by
+/// `c` (every mass, damping and restoring term: the form of the scenarios' model factor).
+/// Returns the filter and the RMS velocity error (m/s, NED norm) over the last 60 s.
+fn run_plant(k: &SensorKitConfig, c: f64, seed: u64, t_end: f64) -> (NavFilter<6, Fossen6>, f64) {
+    run_plant_with(k, &[], c, seed, t_end, &mut |_, _| {})
+}
+
+/// [`run_plant`] with sensor faults, calling `each(t, filter)` after every update.
+fn run_plant_with(
+    k: &SensorKitConfig,
+    faults: &[SensorFault],
+    c: f64,
+    seed: u64,
+    t_end: f64,
+    each: &mut dyn FnMut(f64, &NavFilter<6, Fossen6>),
+) -> (NavFilter<6, Fossen6>, f64) {
+    let plant = Fossen6::new(Fossen6Params::odin()).unwrap();
+    let mut sensing = SensorKit::new(k, faults, DT, seed).unwrap();
+    let mut f = NavFilter::new(k, plant.scaled(c).unwrap(), DT);
+    let vc = nalgebra::Vector3::new(-0.4, 0.2, 0.0);
+    let mut x = PlantState::<6> {
+        eta: Vector6::new(0.0, 0.0, 5.0, 0.0, 0.0, 0.0),
+        nu: Vector6::zeros(),
+    };
+    f.reset(&x.eta, &x.nu, seed);
+    let mut m = crate::sensing::Measurements::<6>::default();
+    let mut out = NavEstimate::<6>::default();
+    let (mut sq, mut n) = (0.0f64, 0.0f64);
+    let mut tau = Vector6::zeros();
+    for i in 0..(t_end / DT).round() as usize {
+        let t = i as f64 * DT;
+        sensing.sense(t, &x, &mut m);
+        f.update(t, &m, &tau, &mut out);
+        each(t, &f);
+        if t > t_end - 60.0 {
+            let r = crate::kinematics::Rzyx(x.eta[3], x.eta[4], x.eta[5]);
+            let v = r * nalgebra::Vector3::new(x.nu[0], x.nu[1], x.nu[2]);
+            let vh = r * nalgebra::Vector3::new(out.nu[0], out.nu[1], out.nu[2]);
+            sq += (v - vh).norm_squared();
+            n += 1.0;
+        }
+        tau = Vector6::new(
+            120.0 + 80.0 * (0.31 * t).sin(),
+            60.0 * (0.17 * t).sin(),
+            10.0,
+            0.0,
+            0.0,
+            25.0 * (0.11 * t).sin(),
+        );
+        x = crate::plant::step(&plant, &x, &tau, &vc, DT, 1).unwrap();
+    }
+    (f, (sq / n).sqrt())
+}
+
+/// The model-error fit recovers the thrust scale s = c − 1 and the current from the filter's
+/// acceleration states, and taking them out of the prediction lowers the velocity error.
+/// Measured (seeds 900–904, 120 s, c = 0.7, the default process noise): ŝ −0.2990 to
+/// −0.3007, the horizontal current within 0.002 m/s, the vertical within 0.005 m/s; velocity
+/// RMS 0.0144–0.0147 m/s. Without the fit the same process noise leaves the acceleration
+/// state unable to follow the model's error (0.163–0.247 m/s), and the larger noise the
+/// filter had before the fit (jerk 0.2, acceleration 0.1) gives 0.0207–0.0216 m/s.
+#[test]
+fn the_model_error_fit_recovers_the_thrust_scale_and_the_current() {
+    let mut k = kit();
+    k.navigation = NavigationConfig::default();
+    let mut off = k.clone();
+    off.navigation.model_error_time = 0.0;
+    let (j, a) = crate::navigation::FITTED_PROCESS_NOISE;
+    off.navigation.jerk_noise = Some(j);
+    off.navigation.accel_noise = Some(a);
+    let mut before = k.clone();
+    before.navigation.model_error_time = 0.0;
+    assert_eq!(before.navigation.process_noise(), (0.2, 0.1));
+    assert_eq!(k.navigation.process_noise(), (0.1, 0.03));
+    for seed in 0..5 {
+        let (f, rms) = run_plant(&k, 0.7, 900 + seed, 120.0);
+        let fit = f.model_error();
+        let vc = fit.current();
+        assert!((fit.scale() + 0.3).abs() < 0.005, "s = {}", fit.scale());
+        assert!(
+            (vc[0] + 0.4).abs() < 0.005 && (vc[1] - 0.2).abs() < 0.005,
+            "current {vc:?}"
+        );
+        assert!(vc[2].abs() < 0.01, "vertical current {}", vc[2]);
+        let (f_off, rms_off) = run_plant(&off, 0.7, 900 + seed, 120.0);
+        assert_eq!(f_off.model_error().scale(), 0.0);
+        assert!(
+            rms < 0.2 * rms_off,
+            "velocity RMS {rms} with the fit, {rms_off} without"
+        );
+        let (_, rms_before) = run_plant(&before, 0.7, 900 + seed, 120.0);
+        assert!(
+            rms < 0.8 * rms_before,
+            "velocity RMS {rms}, {rms_before} before the fit"
+        );
+    }
+}
+
+/// Dead-reckoning, the acceleration state is the model's own: the fit holds its estimates
+/// while the DVL is out (a 30 s dropout from 60 s) and learns again once it is back.
+#[test]
+fn the_model_error_fit_holds_while_the_dvl_is_out() {
+    let mut k = kit();
+    k.navigation = NavigationConfig::default();
+    let faults = [fault(SensorId::Dvl, 60.0, 30.0, SensorFaultKind::Dropout)];
+    let (mut at_60, mut at_89, mut moved_after) = (f64::NAN, f64::NAN, 0.0f64);
+    let (f, _) = run_plant_with(&k, &faults, 0.7, 950, 130.0, &mut |t, f| {
+        let s = f.model_error().scale();
+        if (t - 60.6).abs() < 1e-9 {
+            at_60 = s;
+        }
+        if (t - 89.9).abs() < 1e-9 {
+            at_89 = s;
+        }
+        if t > 91.0 && !at_89.is_nan() {
+            moved_after = moved_after.max((s - at_89).abs());
+        }
+    });
+    assert_eq!(at_60, at_89, "the fit moved while the DVL was out");
+    assert!(moved_after > 0.0, "the fit never learned again");
+    assert!((f.model_error().scale() + 0.3).abs() < 0.01);
 }

@@ -380,6 +380,8 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> ClosedLoop<N, M, V> {
             log.put(28, &[0.0; N]);
             log.put(29, &[f64::NAN; crate::sensing::N_SENSORS]);
             log.put(30, out.z1.as_slice());
+            log.put(31, &[f64::NAN]);
+            log.put(32, &[f64::NAN; 3]);
             log.len += 1;
         }
         Ok(log)

@@ -94,6 +94,8 @@ pub fn closed_loop_columns(n: usize, m: usize) -> Vec<(&'static str, usize)> {
         ("nav_std", 2 * n),
         ("sensor_health", crate::sensing::N_SENSORS),
         ("z1_true", n),
+        ("thrust_scale_hat", 1),
+        ("current_hat", 3),
     ]
 }
 

@@ -445,6 +445,8 @@ impl<const N: usize, const M: usize> Recorder<N, M> {
             log.put(28, s.nav.nu_std.as_slice());
             log.put(29, &s.nav.health);
             log.put(30, z1.as_slice());
+            log.put(31, &[s.nav.thrust_scale]);
+            log.put(32, s.nav.current.as_slice());
             log.len += 1;
         }
     }
