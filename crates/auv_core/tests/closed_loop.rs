@@ -173,12 +173,13 @@ fn literal_fault_term_diverges_and_the_run_says_when_and_why() {
     }
     let log = log.unwrap();
     assert!(log.len < 2000);
-    // every logged number is finite (the blow-up's row is not logged); sensor_health is NaN
-    // by definition for the sensors a scenario does not have (here: perfect sensing)
+    // every logged number is finite (the blow-up's row is not logged); sensor_health and the
+    // model-error fit's estimates are NaN by definition without a kit (here: perfect sensing)
+    let nan_without_kit = ["sensor_health", "thrust_scale_hat", "current_hat"];
     assert!(log
         .columns
         .iter()
-        .filter(|(n, _, _)| *n != "sensor_health")
+        .filter(|(n, _, _)| !nan_without_kit.contains(n))
         .all(|(_, _, d)| d.iter().all(|x| x.is_finite())));
 }
 
