@@ -38,6 +38,9 @@ PIPELINES = {
     "robust": "sc.robust()",
     "robust+odin": "sc.robust().with_sensors('odin')",
     "motion+odin": "sc.robust('motion').with_sensors('odin')",
+    # the ODIN kit's filter without its model-error fit (docs/sensors.md)
+    "robust+odin-nofit": "sc.robust().with_sensors(auvftc.Sensors.preset('odin').updated("
+                         "navigation={'model_error_time': 0.0}))",
 }
 
 _CHILD = """
