@@ -5,7 +5,7 @@
     python docs/sensing_study.py noise [N]          # ODIN kit scaled 0..3x (100 per level)
     python docs/sensing_study.py sensor-faults [N]  # each fault kind on each sensor (20)
     python docs/sensing_study.py prediction [N]     # model vs kinematic prediction (100)
-    python docs/sensing_study.py model-error [N]    # the model-error fit off / on, each kit (200)
+    python docs/sensing_study.py model-error [N]    # the model-error fit and the output lag (200)
     python docs/sensing_study.py fault-sweep [N]    # single-fault sweep, N runs a cell (5)
     python docs/sensing_study.py vehicles [N]       # BlueROV2 Heavy, RexROV with own kits (50)
     python docs/sensing_study.py isolations [N]     # sensors isolated in fault-free runs (50)
@@ -199,23 +199,29 @@ def main(argv: list) -> None:
             row(f"{v}, its own kit", sc.with_sensors(kit), n)
             row(f"{v}, its own kit noiseless", sc.with_sensors(kit.scaled(0.0)), n)
     elif study == "model-error":
-        # the navigation filter's model-error fit (thrust scale and current): the filter before
-        # it (fit off, jerk 0.2, acceleration noise 0.1), the fit with that process noise, and
-        # the default (the fit with jerk 0.1, acceleration 0.03); each kit on ODIN's ellipse,
-        # then each preset vehicle on its own scaled ellipse and kit
+        # the navigation filter's model-error fit (thrust scale and current) and the output's
+        # lag of the corrections, step by step: the filter before the fit (fit off, jerk 0.2,
+        # acceleration noise 0.1, no lag), the fit with that process noise, the fit with the
+        # lower noise it allows (jerk 0.1, acceleration 0.03), and the default (that with the
+        # output's lag); each kit on ODIN's ellipse, then each preset vehicle on its own
+        # scaled ellipse and kit
         from auvftc import vehicles
 
         n = int(argv[2]) if len(argv) > 2 else 200
-        before = {"model_error_time": 0.0, "jerk_noise": 0.2, "accel_noise": 0.1}
-        fit_only = {"jerk_noise": 0.2, "accel_noise": 0.1}
+        steps = [
+            (", before the fit", {"model_error_time": 0.0, "jerk_noise": 0.2,
+                                  "accel_noise": 0.1, "output_smoothing": 0.0}),
+            (", the fit, the earlier process noise", {"jerk_noise": 0.2, "accel_noise": 0.1,
+                                                     "output_smoothing": 0.0}),
+            (", the fit, no output lag", {"output_smoothing": 0.0}),
+            ("", {}),
+        ]
         cases = [(f"{k} kit", base, auvftc.Sensors.preset(k)) for k in auvftc.sensors.kit_names()]
         cases += [(f"{v}, its own kit", vehicles.ellipse_scenario(v).with_sensors,
                    auvftc.Sensors.preset(v)) for v in ("bluerov2_heavy", "rexrov")]
         for name, make, kit in cases:
-            row(f"{name}, before the fit", make(kit.updated(navigation=before)), n)
-            row(f"{name}, the fit, the earlier process noise", make(kit.updated(
-                navigation=fit_only)), n)
-            row(f"{name}", make(kit), n)
+            for suffix, nav in steps:
+                row(f"{name}{suffix}", make(kit.updated(navigation=nav) if nav else kit), n)
     elif study == "fault-sweep":
         fault_sweep(int(argv[2]) if len(argv) > 2 else 5)
     elif study == "prediction":

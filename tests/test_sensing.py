@@ -131,6 +131,7 @@ def test_scaled_multiplies_every_noise_figure_and_nothing_else():
     (dict(navigation={"gate": 1.5}), "sensors.navigation.gate"),
     (dict(navigation={"model_error_time": 0.5}), "sensors.navigation.model_error_time"),
     (dict(navigation={"model_error_time": -1.0}), "sensors.navigation.model_error_time"),
+    (dict(navigation={"output_smoothing": 20.0}), "sensors.navigation.output_smoothing"),
 ])
 def test_bad_sensor_settings_are_named_errors(change, needle):
     sc = auvftc.paper_scenario("ellipse-case1").with_sensors(

@@ -529,19 +529,9 @@ pub fn motion_smoothing(sensors: &SensingConfig) -> f64 {
     let SensingConfig::Kit(kit) = sensors else {
         return 0.0;
     };
-    let dvl = kit.dvl.as_ref().map_or(0.0, |d| d.rate);
-    let rate = if dvl > 0.0 {
-        dvl
-    } else {
-        let usbl = kit.usbl.as_ref().map_or(0.0, |u| u.rate);
-        let gnss = kit.gnss.as_ref().map_or(0.0, |g| g.rate);
-        usbl.max(gnss)
-    };
-    if rate > 0.0 {
-        crate::estimation::motion::NAV_SMOOTHING_PERIODS / rate
-    } else {
-        0.0
-    }
+    kit.velocity_aid_period().map_or(0.0, |p| {
+        crate::estimation::motion::NAV_SMOOTHING_PERIODS * p
+    })
 }
 
 /// The range of each passive DOF from `thrusters.passive_range` (m; angles in rad), +∞ where

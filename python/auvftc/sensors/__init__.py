@@ -55,7 +55,7 @@ NOISE_FIELDS = {
 }
 #: The navigation filter's settings (``Sensors(navigation={...})``; docs/sensors.md).
 NAVIGATION_FIELDS = ("prediction", "jerk_noise", "accel_noise", "ang_accel_noise",
-                     "model_error_time",
+                     "model_error_time", "output_smoothing",
                      "delay_horizon", "gate", "init_position_std", "init_attitude_std",
                      "init_velocity_std",
                      "cusum_drift", "cusum_threshold", "readmit_after", "silence")

@@ -152,14 +152,18 @@ pub trait MotionState<const N: usize> {
     fn nu(&self) -> &SVector<f64, N>;
 }
 
+/// The filter's own estimate, before the output's lag: the estimator smooths τ̂ and ū alike
+/// itself (`set_smoothing`), and a lag on ν̂ alone would break that match (0.5 % false alarms
+/// in 1,000 fault-free runs of the ODIN kit against 0, docs/sensors.md).
+#[allow(clippy::misnamed_getters)] // η and ν of the filter, on purpose (above)
 impl<const N: usize> MotionState<N> for NavEstimate<N> {
     #[inline]
     fn eta(&self) -> &SVector<f64, N> {
-        &self.eta
+        &self.eta_filter
     }
     #[inline]
     fn nu(&self) -> &SVector<f64, N> {
-        &self.nu
+        &self.nu_filter
     }
 }
 
@@ -691,6 +695,18 @@ impl<const N: usize, const M: usize, V: Vehicle<N>> MotionEstimator<N, M, V> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// With a sensor kit the estimator reads the filter's estimate, not the lagged output.
+    #[test]
+    fn the_estimator_reads_the_filter_not_the_lagged_output() {
+        let mut e = NavEstimate::<6>::default();
+        e.eta[0] = 1.0;
+        e.nu[0] = 1.0;
+        e.eta_filter[0] = 2.0;
+        e.nu_filter[0] = 3.0;
+        assert_eq!(MotionState::eta(&e)[0], 2.0);
+        assert_eq!(MotionState::nu(&e)[0], 3.0);
+    }
     use crate::actuation::thrusters::odin_b;
     use crate::plant;
     use crate::vehicle::Fossen6;

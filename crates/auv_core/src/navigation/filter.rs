@@ -21,6 +21,10 @@
 //!   Gauss–Markov with the roll/pitch bias's variance seen through [v]×. Fused with the DVL
 //!   (v + b, at the sample's time of validity), the depth, USBL and GNSS fixes (p).
 //!
+//! **Output** ([`super::output`]): the estimate the loop reads takes the measurement
+//! corrections of position and velocity in by a first-order lag (two periods of the DVL by
+//! default) while the prediction's motion passes at once.
+//!
 //! **Model error** ([`super::model_error`]): the thrust scale and the water current are fitted
 //! by recursive least squares to the acceleration states and taken out of the prediction
 //! (the current through the model's relative velocity), so that the acceleration state
@@ -57,6 +61,7 @@
 
 use super::kalman::{chi2_quantile, Innovation, Kf, Kf1, Kf2};
 use super::model_error::{ModelErrorFit, JACOBIAN_STEP};
+use super::output::OutputSmoother;
 use super::{NavEstimate, NavigationConfig, Prediction};
 use crate::guidance::ssa;
 use crate::kinematics::{Rzyx, Trig};
@@ -274,6 +279,8 @@ pub struct NavFilter<const N: usize, V: Vehicle<N>> {
     /// The thrust scale and the current fitted to the acceleration state ([`ModelErrorFit`];
     /// off with `kinematic` prediction).
     fit: ModelErrorFit,
+    /// The output the loop reads: the estimate with its corrections lagged ([`OutputSmoother`]).
+    output: OutputSmoother,
 }
 
 #[inline]
@@ -368,7 +375,9 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
             },
             dt,
         );
+        let tau_out = kit.output_smoothing();
         NavFilter {
+            output: OutputSmoother::new(tau_out, dt),
             att_bias_var,
             rate_q: cfg.ang_accel_noise * cfg.ang_accel_noise * dt,
             cfg,
@@ -1064,6 +1073,12 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
                 self.pos[i].x[2] += shift[i];
             }
         }
+        let pv = |x: &Vector4<f64>| [x[0], x[1]];
+        self.output.step(
+            !started,
+            &self.predicted.map(|x| pv(&x)),
+            &[pv(&self.pos[0].x), pv(&self.pos[1].x), pv(&self.pos[2].x)],
+        );
         let th = self.theta_true();
         let r = self.trig_of(&th).rzyx();
         self.write(t, &th, &r, out);
@@ -1071,15 +1086,22 @@ impl<const N: usize, V: Vehicle<N>> NavFilter<N, V> {
 
     /// Write the estimate (Θ̂ and R(Θ̂) given).
     fn write(&self, t: f64, th: &Vector3<f64>, r: &Matrix3<f64>, out: &mut NavEstimate<N>) {
-        let v_ned = Vector3::new(self.pos[0].x[1], self.pos[1].x[1], self.pos[2].x[1]);
+        let o = [self.output.get(0), self.output.get(1), self.output.get(2)];
+        let v_ned = Vector3::new(o[0][1], o[1][1], o[2][1]);
         let v_b = r.transpose() * v_ned;
         let var_ned = Vector3::new(
             self.pos[0].p[(1, 1)],
             self.pos[1].p[(1, 1)],
             self.pos[2].p[(1, 1)],
         );
+        let v_filter =
+            r.transpose() * Vector3::new(self.pos[0].x[1], self.pos[1].x[1], self.pos[2].x[1]);
         for i in 0..3 {
-            out.eta[i] = self.pos[i].x[0];
+            out.eta_filter[i] = self.pos[i].x[0];
+            out.eta_filter[3 + i] = th[i];
+            out.nu_filter[i] = v_filter[i];
+            out.nu_filter[3 + i] = self.rate[i].x;
+            out.eta[i] = o[i][0];
             out.eta[3 + i] = th[i];
             out.nu[i] = v_b[i];
             out.nu[3 + i] = self.rate[i].x;

@@ -10,6 +10,7 @@
 pub mod filter;
 pub mod kalman;
 pub mod model_error;
+pub mod output;
 #[cfg(test)]
 mod tests;
 
@@ -102,6 +103,11 @@ pub struct NavigationConfig {
     /// prediction; 0 leaves the acceleration state alone to carry the model's error.
     #[serde(default = "default_model_error_time")]
     pub model_error_time: f64,
+    /// Time constant (s) with which the output takes in the filter's measurement corrections
+    /// ([`output`]); None: [`output::OUTPUT_SMOOTHING_PERIODS`] periods of the kit's velocity
+    /// aid (0.25 s for ODIN's 8 Hz DVL); 0: the output is the filter's estimate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_smoothing: Option<f64>,
     /// Oldest measurement the filter can still fuse (s; 5): a sensor's latency must be within it.
     #[serde(default = "default_horizon")]
     pub delay_horizon: f64,
@@ -140,6 +146,7 @@ impl Default for NavigationConfig {
             accel_noise: None,
             ang_accel_noise: default_ang_accel_noise(),
             model_error_time: default_model_error_time(),
+            output_smoothing: None,
             delay_horizon: default_horizon(),
             gate: default_gate(),
             init_position_std: default_init_position(),
@@ -207,6 +214,15 @@ impl NavigationConfig {
                 "0 (off) or a memory in [1, 1000] s",
             ));
         }
+        if let Some(tau) = self.output_smoothing {
+            if !(tau.is_finite() && (0.0..=10.0).contains(&tau)) {
+                return Err(AuvError::invalid(
+                    format!("{p}.output_smoothing"),
+                    tau,
+                    "0 (off) or a time constant in (0, 10] s",
+                ));
+            }
+        }
         if !(self.gate > 0.5 && self.gate < 1.0) {
             return Err(AuvError::invalid(
                 format!("{p}.gate"),
@@ -232,6 +248,11 @@ pub struct NavEstimate<const N: usize> {
     pub eta: SVector<f64, N>,
     /// ν̂ (m/s, rad/s).
     pub nu: SVector<f64, N>,
+    /// The filter's own estimate before the output's lag of its corrections ([`output`]): what
+    /// the motion-based fault estimator reads, which smooths its regressors itself (equal to
+    /// `eta`, `nu` with perfect sensing or with the lag off).
+    pub eta_filter: SVector<f64, N>,
+    pub nu_filter: SVector<f64, N>,
     /// 1σ of η̂ from the filter's covariance (zeros for perfect sensing).
     pub eta_std: SVector<f64, N>,
     /// 1σ of ν̂.
@@ -250,6 +271,8 @@ impl<const N: usize> Default for NavEstimate<N> {
         NavEstimate {
             eta: SVector::zeros(),
             nu: SVector::zeros(),
+            eta_filter: SVector::zeros(),
+            nu_filter: SVector::zeros(),
             eta_std: SVector::zeros(),
             nu_std: SVector::zeros(),
             health: [f64::NAN; N_SENSORS],
@@ -285,6 +308,8 @@ impl<const N: usize, V: Vehicle<N>> Navigation<N, V> {
                 if let Some((eta, nu)) = m.state {
                     out.eta = eta;
                     out.nu = nu;
+                    out.eta_filter = eta;
+                    out.nu_filter = nu;
                 }
             }
             Navigation::Filter(f) => f.update(t, m, tau, out),

@@ -548,11 +548,16 @@ fn run_plant_with(
 /// −0.3007, the horizontal current within 0.002 m/s, the vertical within 0.005 m/s; velocity
 /// RMS 0.0144–0.0147 m/s. Without the fit the same process noise leaves the acceleration
 /// state unable to follow the model's error (0.163–0.247 m/s), and the larger noise the
-/// filter had before the fit (jerk 0.2, acceleration 0.1) gives 0.0207–0.0216 m/s.
+/// filter had before the fit (jerk 0.2, acceleration 0.1) gives 0.0207–0.0216 m/s. The
+/// output's lag of the corrections (0.25 s, the default with the fit) takes the error of the
+/// output the loop reads to 0.0100–0.0103 m/s.
 #[test]
 fn the_model_error_fit_recovers_the_thrust_scale_and_the_current() {
     let mut k = kit();
     k.navigation = NavigationConfig::default();
+    // the output's lag (the default with the fit) apart: below
+    let lagged = k.clone();
+    k.navigation.output_smoothing = Some(0.0);
     let mut off = k.clone();
     off.navigation.model_error_time = 0.0;
     let (j, a) = crate::navigation::FITTED_PROCESS_NOISE;
@@ -583,6 +588,11 @@ fn the_model_error_fit_recovers_the_thrust_scale_and_the_current() {
             rms < 0.8 * rms_before,
             "velocity RMS {rms}, {rms_before} before the fit"
         );
+        let (_, rms_lagged) = run_plant(&lagged, 0.7, 900 + seed, 120.0);
+        assert!(
+            rms_lagged < 0.8 * rms,
+            "the output's lag: {rms_lagged} against {rms}"
+        );
     }
 }
 
@@ -609,4 +619,29 @@ fn the_model_error_fit_holds_while_the_dvl_is_out() {
     assert_eq!(at_60, at_89, "the fit moved while the DVL was out");
     assert!(moved_after > 0.0, "the fit never learned again");
     assert!((f.model_error().scale() + 0.3).abs() < 0.01);
+}
+
+/// The output's time constant: with the model-error fit two periods of the DVL (8 Hz:
+/// 0.25 s), without a DVL of the fastest position aid (USBL 1 Hz: 2 s); without the fit 0;
+/// as set when set (0: off).
+#[test]
+fn the_output_lags_corrections_by_two_periods_of_the_velocity_aid() {
+    let mut k = kit();
+    assert_eq!(
+        k.output_smoothing(),
+        0.0,
+        "kinematic prediction: no fit, no lag"
+    );
+    k.navigation.prediction = Prediction::Model;
+    assert!((k.output_smoothing() - 0.25).abs() < 1e-12);
+    k.navigation.model_error_time = 0.0;
+    assert_eq!(k.output_smoothing(), 0.0);
+    k.navigation.model_error_time = 20.0;
+    k.navigation.output_smoothing = Some(0.0);
+    assert_eq!(k.output_smoothing(), 0.0);
+    k.navigation.output_smoothing = None;
+    k.dvl = None;
+    assert!((k.output_smoothing() - 2.0).abs() < 1e-12);
+    k.navigation.output_smoothing = Some(11.0);
+    assert!(k.navigation.validate().is_err());
 }

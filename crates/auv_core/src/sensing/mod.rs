@@ -86,6 +86,37 @@ impl SensorKitConfig {
         rate > 0.0
     }
 
+    /// The period (s) of the kit's velocity aid: its DVL's, or without one its fastest
+    /// position aid's (USBL, GNSS); None without any aid. The smoothing of the motion
+    /// estimator and of the navigation output are set in these periods.
+    pub fn velocity_aid_period(&self) -> Option<f64> {
+        let dvl = self.dvl.as_ref().map_or(0.0, |d| d.rate);
+        let rate = if dvl > 0.0 {
+            dvl
+        } else {
+            let usbl = self.usbl.as_ref().map_or(0.0, |u| u.rate);
+            let gnss = self.gnss.as_ref().map_or(0.0, |g| g.rate);
+            usbl.max(gnss)
+        };
+        (rate > 0.0).then(|| 1.0 / rate)
+    }
+
+    /// The navigation output's time constant (s): `navigation.output_smoothing`, else, with
+    /// the model-error fit on, [`crate::navigation::output::OUTPUT_SMOOTHING_PERIODS`] periods
+    /// of the velocity aid (0 without one). Without the fit (`kinematic` prediction, or
+    /// `model_error_time` 0) the corrections are systematic (the prediction misses the
+    /// model's error), a lag would bias the output, and the default is 0.
+    pub fn output_smoothing(&self) -> f64 {
+        self.navigation.output_smoothing.unwrap_or_else(|| {
+            if !self.navigation.fits_model_error() {
+                return 0.0;
+            }
+            self.velocity_aid_period().map_or(0.0, |p| {
+                crate::navigation::output::OUTPUT_SMOOTHING_PERIODS * p
+            })
+        })
+    }
+
     /// Check every figure (named errors) and the rates and latencies against the control
     /// interval `dt` and the filter's delay horizon. Returns warnings (sentences) for settings
     /// that are legal but leave a sensor silent, e.g. a DVL whose altitude range never
