@@ -253,6 +253,35 @@ mod tests {
         );
     }
 
+    /// A reset forgets everything: the fit is a new one (a new run of the same loop).
+    #[test]
+    fn a_reset_fit_is_a_new_fit() {
+        let dt = 0.01;
+        let mut f = ModelErrorFit::new(20.0, dt);
+        f.set_jacobian(&Matrix3::identity());
+        for _ in 0..500 {
+            f.thrust_correction(&Vector3::new(0.3, 0.1, 0.0));
+            f.update(&Vector3::new(0.05, -0.02, 0.01));
+        }
+        assert!(f.scale() != 0.0 && f.current().norm() > 0.0);
+        f.reset();
+        assert_eq!(f, ModelErrorFit::new(20.0, dt));
+    }
+
+    /// The current's Jacobian is due on the first interval and then every JACOBIAN_EVERY.
+    #[test]
+    fn the_jacobian_is_due_every_tenth_interval() {
+        let mut f = ModelErrorFit::new(20.0, 0.01);
+        let mut due = Vec::new();
+        for k in 0..25 {
+            if f.jacobian_due() {
+                due.push(k);
+                f.set_jacobian(&Matrix3::identity());
+            }
+        }
+        assert_eq!(due, vec![0, 10, 20]);
+    }
+
     /// The estimates are held inside their ranges, and the fit off stays at 0.
     #[test]
     fn the_estimates_are_held_inside_their_ranges() {
