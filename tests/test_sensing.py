@@ -233,7 +233,7 @@ def test_the_model_error_fit_estimates_the_thrust_scale_and_the_current():
     """The navigation filter's model-error fit, in the closed loop: the nominal model is the
     plant scaled by c = 0.6 (every mass, damping and restoring term), so the thrust scale is
     s = c - 1 = -0.4; the paper's current is -0.49 m/s north in the mean. Measured (seed
-    2027): s_hat -0.405 to -0.411 and the north current -0.476 to -0.487 m/s over 40-90 s.
+    2027): s_hat -0.420 to -0.398 and the north current -0.491 to -0.458 m/s over 40-100 s.
     Off (model_error_time = 0) the arrays are NaN; with perfect sensing they are absent."""
     sc = auvftc.paper_scenario("ellipse-case1").robust().with_sensors("odin").replace(
         seed=2027, uncertainty=0.6)

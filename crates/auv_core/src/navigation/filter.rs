@@ -31,10 +31,9 @@
 //! carries only what has no known form.
 //!
 //! The cross-covariances between channels are neglected; the attitude estimate's own error is
-//! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). Sensing and this filter cost 9.7 k instructions
-//! per control step (callgrind, `ellipse-case2` with `robust()`: 30.1 k → 39.8 k with the ODIN
-//! kit; docs/sensors.md, "Cost"); a full 16-state EKF's F P Fᵀ alone is 2 · 16³ ≈ 8 k
-//! multiply-adds. The tests check the
+//! added to the DVL's noise ([v]× P_Θ [v]×ᵀ). The filter costs about 3 k instructions per
+//! control step (docs/sensors.md, "Cost", has the current figures); a full 16-state EKF's
+//! F P Fᵀ alone is 2 · 16³ ≈ 8 k multiply-adds. The tests check the
 //! consistency the decoupling keeps (NEES and NIS inside their χ² bounds over a Monte Carlo,
 //! `navigation::tests`).
 //!
@@ -277,7 +276,7 @@ pub struct NavFilter<const N: usize, V: Vehicle<N>> {
     /// estimate's by the heading bias.
     trig_ahrs: ([u64; 3], Trig),
     /// The thrust scale and the current fitted to the acceleration state ([`ModelErrorFit`];
-    /// off with `kinematic` prediction).
+    /// off unless [`NavigationConfig::fits_model_error`]).
     fit: ModelErrorFit,
     /// The output the loop reads: the estimate with its corrections lagged ([`OutputSmoother`]).
     output: OutputSmoother,
